@@ -1,0 +1,49 @@
+"""The project's exceptions: one base class, one-line subclasses.
+
+Each subclass also derives from the matching built-in so callers that catch
+``ValueError`` or ``FileNotFoundError`` keep working. The service maps these
+classes to HTTP status codes in one table (``service/errors.py``).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "RegionMapError",
+    "MapFormatError",
+    "MapNotFoundError",
+    "MapTooLargeError",
+    "ParameterError",
+    "UnknownMethodError",
+    "ComputeLimitError",
+]
+
+
+class RegionMapError(Exception):
+    """Base class of every error regionmap raises on purpose."""
+
+
+class MapFormatError(RegionMapError, ValueError):
+    """A map file or message is malformed: missing key, wrong type, undecodable image."""
+
+
+class MapNotFoundError(RegionMapError, FileNotFoundError):
+    """A file a map refers to (the YAML's image) does not exist or may not be read."""
+
+
+class MapTooLargeError(RegionMapError, ValueError):
+    """A map has more pixels (or bytes) than the configured maximum."""
+
+
+class ParameterError(RegionMapError, ValueError):
+    """A segmentation or output parameter is out of its documented range."""
+
+
+class UnknownMethodError(ParameterError, KeyError):
+    """A method name that is not in the registry; the message lists the known names."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class ComputeLimitError(RegionMapError, RuntimeError):
+    """The map decomposes into more quadtree leaves than the configured maximum."""

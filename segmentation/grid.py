@@ -1,0 +1,154 @@
+"""The occupancy grid value and every convention that goes with it, written once.
+
+Conventions (the rest of regionmap relies on exactly these):
+
+* ``cells`` is an ``int8`` array of shape ``(height, width)`` holding
+  nav_msgs/OccupancyGrid values: ``UNKNOWN = -1``, ``FREE = 0``, ``OCCUPIED = 100``,
+  and 1..99 for intermediate occupancy (the ``scale`` mode of map_server).
+* **Row 0 is the bottom of the map** (nav_msgs/OccupancyGrid order). Image files
+  have row 0 at the top; the loaders flip them, and :func:`image_rows` flips back.
+* A cell is free when ``0 <= value <= FREE_MAX``; unknown is never free.
+* Grid coordinates ``(x, y)`` are in cells: ``x`` along columns, ``y`` along rows,
+  ``(0, 0)`` the lower-left corner of cell ``(row 0, col 0)``, so the cell
+  ``[r, c]`` covers ``[c, c + 1] x [r, r + 1]``.
+* Map frame (metres): ``p = origin_xy + R(yaw) @ (resolution * (x, y))``, the
+  nav_msgs definition of ``info.origin`` (the pose of the lower-left corner of cell
+  (0, 0)).
+* Pixel frame (image coordinates as labelling tools use them): ``u = x``,
+  ``v = height - y``, so ``(0, 0)`` is the top-left corner of the image and ``v``
+  grows downwards.
+* Region labels: a region index is ``0..R-1``; a label *raster* stores
+  ``index + 1`` and ``NO_REGION = 0`` where no region is.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import MapFormatError, ParameterError
+
+__all__ = [
+    "FREE",
+    "OCCUPIED",
+    "UNKNOWN",
+    "FREE_MAX",
+    "NO_REGION",
+    "OccupancyGrid",
+    "image_rows",
+]
+
+UNKNOWN = -1
+FREE = 0
+OCCUPIED = 100
+FREE_MAX = 19  # a cell is free when 0 <= value <= FREE_MAX (free_thresh 0.196 of map_server)
+NO_REGION = 0
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """An occupancy grid in nav_msgs/OccupancyGrid conventions (see the module docstring).
+
+    Parameters
+    ----------
+    cells : ndarray of int8, shape (height, width)
+        Occupancy values, row 0 at the bottom.
+    resolution : float
+        Side of one cell in metres (> 0, finite).
+    origin : tuple of float
+        ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) in the map frame,
+        metres and radians.
+    """
+
+    cells: NDArray[np.int8]
+    resolution: float = 0.05
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    _free: NDArray[np.bool_] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        cells = np.asarray(self.cells)
+        if cells.ndim != 2:
+            raise MapFormatError(f"occupancy grid must be 2-D, got shape {cells.shape}")
+        if cells.dtype != np.int8:
+            if cells.size and (cells.min() < -1 or cells.max() > 100):
+                raise MapFormatError(
+                    "occupancy values must lie in -1..100, got "
+                    f"{int(cells.min())}..{int(cells.max())}"
+                )
+            cells = cells.astype(np.int8)
+        cells = np.ascontiguousarray(cells)
+        cells.setflags(write=False)
+        res = float(self.resolution)
+        if not math.isfinite(res) or res <= 0:
+            raise MapFormatError(f"resolution must be a finite number > 0 m/cell, got {self.resolution!r}")
+        try:
+            ox, oy, yaw = (float(v) for v in self.origin)
+        except (TypeError, ValueError) as err:
+            raise MapFormatError(f"origin must be (x, y, yaw), got {self.origin!r}") from err
+        if not all(math.isfinite(v) for v in (ox, oy, yaw)):
+            raise MapFormatError(f"origin must be finite, got {self.origin!r}")
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "resolution", res)
+        object.__setattr__(self, "origin", (ox, oy, yaw))
+        free = (cells >= 0) & (cells <= FREE_MAX)
+        free.setflags(write=False)
+        object.__setattr__(self, "_free", free)
+
+    @property
+    def height(self) -> int:
+        return int(self.cells.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.cells.shape[1])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.height, self.width)
+
+    @property
+    def free(self) -> NDArray[np.bool_]:
+        """Boolean mask of free cells, shape (height, width), row 0 at the bottom."""
+        return self._free
+
+    def grid_to_map(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Grid coordinates (cells, ``(..., 2)``) to map-frame metres (``(..., 2)``)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        ox, oy, yaw = self.origin
+        c, s = math.cos(yaw), math.sin(yaw)
+        x = xy[..., 0] * self.resolution
+        y = xy[..., 1] * self.resolution
+        return np.stack([ox + c * x - s * y, oy + s * x + c * y], axis=-1)
+
+    def map_to_grid(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Map-frame metres (``(..., 2)``) to grid coordinates in cells (``(..., 2)``)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        ox, oy, yaw = self.origin
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx = xy[..., 0] - ox
+        dy = xy[..., 1] - oy
+        return np.stack([(c * dx + s * dy), (-s * dx + c * dy)], axis=-1) / self.resolution
+
+    def grid_to_pixel(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Grid coordinates to image pixel coordinates (x right, y down, top-left origin)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        return np.stack([xy[..., 0], self.height - xy[..., 1]], axis=-1)
+
+    def affine(self, frame: str = "map") -> tuple[float, float, float, float, float, float]:
+        """Coefficients ``(a, b, d, e, xoff, yoff)`` of grid -> frame, for shapely.affinity.affine_transform."""
+        if frame == "pixel":
+            return (1.0, 0.0, 0.0, -1.0, 0.0, float(self.height))
+        if frame == "map":
+            ox, oy, yaw = self.origin
+            c, s = math.cos(yaw), math.sin(yaw)
+            r = self.resolution
+            return (c * r, -s * r, s * r, c * r, ox, oy)
+        raise ParameterError(f"unknown frame {frame!r}; known frames: 'map', 'pixel'")
+
+
+def image_rows(array: NDArray[np.generic]) -> NDArray[np.generic]:
+    """Flip between grid rows (row 0 = bottom) and image rows (row 0 = top)."""
+    return np.asarray(array)[::-1]
