@@ -1,0 +1,48 @@
+"""regionmap's segmentation core: occupancy grids in, regions out.
+
+Pure computation on arrays (the loaders in :mod:`segmentation.io` are the only
+code that touches files). See :func:`segment`.
+"""
+
+from .api import DEFAULT_METHOD, METHODS, Method, Param, get_method, resegment, segment
+from .errors import (
+    ComputeLimitError,
+    MapFormatError,
+    MapNotFoundError,
+    MapTooLargeError,
+    ParameterError,
+    RegionMapError,
+    UnknownMethodError,
+)
+from .grid import FREE, FREE_MAX, NO_REGION, OCCUPIED, UNKNOWN, OccupancyGrid
+from .io import LoadParameters, MapMode, load_map
+from .result import Leaves, Segmentation, Tree
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "METHODS",
+    "Method",
+    "Param",
+    "get_method",
+    "segment",
+    "resegment",
+    "ComputeLimitError",
+    "MapFormatError",
+    "MapNotFoundError",
+    "MapTooLargeError",
+    "ParameterError",
+    "RegionMapError",
+    "UnknownMethodError",
+    "FREE",
+    "FREE_MAX",
+    "NO_REGION",
+    "OCCUPIED",
+    "UNKNOWN",
+    "OccupancyGrid",
+    "LoadParameters",
+    "MapMode",
+    "load_map",
+    "Leaves",
+    "Segmentation",
+    "Tree",
+]

@@ -1,0 +1,270 @@
+"""One entry point, :func:`segment`, and the registry of methods chosen by name."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from . import chowliu, mi, quadtree, spectral
+from .cellgraph import common_edges, edge_list
+from .errors import ParameterError, UnknownMethodError
+from .grid import OccupancyGrid
+from .quadtree import Quadtree
+from .raster import fill_free, paint_leaves
+from .result import Segmentation, Tree
+
+__all__ = ["Param", "Method", "METHODS", "DEFAULT_METHOD", "get_method", "segment", "resegment"]
+
+
+@dataclass(frozen=True)
+class Param:
+    """A method parameter: its default, unit, range and meaning (served by GET /v1/methods)."""
+
+    name: str
+    kind: type
+    default: Any
+    description: str
+    unit: str | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple[str, ...] | None = None
+    nullable: bool = False
+
+    def check(self, value: Any) -> Any:
+        if value is None:
+            if self.nullable:
+                return None
+            raise ParameterError(f"{self.name} must not be null")
+        if self.choices is not None:
+            if value not in self.choices:
+                raise ParameterError(f"{self.name} must be one of {list(self.choices)}, got {value!r}")
+            return value
+        if self.kind is int:
+            if isinstance(value, bool) or not isinstance(value, int | np.integer):
+                if isinstance(value, float) and value.is_integer():
+                    value = int(value)
+                else:
+                    raise ParameterError(f"{self.name} must be an integer, got {value!r}")
+            value = int(value)
+        elif self.kind is float:
+            if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+                raise ParameterError(f"{self.name} must be a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ParameterError(f"{self.name} must be finite, got {value!r}")
+        if self.minimum is not None and value < self.minimum:
+            raise ParameterError(f"{self.name} must be >= {self.minimum}{self._u()}, got {value!r}")
+        if self.maximum is not None and value > self.maximum:
+            raise ParameterError(f"{self.name} must be <= {self.maximum}{self._u()}, got {value!r}")
+        return value
+
+    def _u(self) -> str:
+        return f" {self.unit}" if self.unit else ""
+
+    def describe(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"name": self.name, "type": self.kind.__name__, "default": self.default,
+                             "description": self.description}
+        for key in ("unit", "minimum", "maximum", "choices"):
+            v = getattr(self, key)
+            if v is not None:
+                d[key] = list(v) if key == "choices" else v
+        d["nullable"] = self.nullable
+        return d
+
+
+@dataclass(frozen=True)
+class Method:
+    """A registered method: a labelling function over the cell graph and its parameters."""
+
+    name: str
+    description: str
+    params: tuple[Param, ...]
+    label: Callable[["Graph", dict[str, Any]], tuple[NDArray[np.int64], Tree | None]]
+
+    def defaults(self) -> dict[str, Any]:
+        return {p.name: p.default for p in self.params}
+
+    def resolve(self, given: Mapping[str, Any]) -> dict[str, Any]:
+        known = {p.name: p for p in self.params}
+        unknown = sorted(set(given) - set(known))
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter(s) {unknown} for method {self.name!r}; accepted: {sorted(known)}"
+            )
+        out = self.defaults()
+        for name, value in given.items():
+            out[name] = known[name].check(value)
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class Graph:
+    """What every method labels: the quadtree, the cell graph and its links."""
+
+    grid: OccupancyGrid
+    qt: Quadtree
+    adj: sp.csr_array
+    i: NDArray[np.int64]
+    j: NDArray[np.int64]
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def _mi_weights(g: Graph, p: dict[str, Any]) -> NDArray[np.float64]:
+    corners = mi.corner_contacts(g.qt, g.grid.resolution) if p["support"] == "corner" else None
+    return mi.mutual_information(g.adj, g.i, g.j, support=p["support"], empty=p["empty"],
+                                 symmetry=p["symmetry"], corners=corners)
+
+
+def _label_mi(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
+    t0 = time.perf_counter()
+    w = _mi_weights(g, p)
+    t1 = time.perf_counter()
+    tree = chowliu.spanning_forest(g.i, g.j, w, len(g.qt.leaves))
+    t2 = time.perf_counter()
+    labels = chowliu.cut(tree, p["threshold"])
+    g.timings.update(mi=t1 - t0, tree=t2 - t1, cut=time.perf_counter() - t2)
+    return labels, tree
+
+
+def _label_spectral(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
+    t0 = time.perf_counter()
+    clusters = spectral.spectral_labels(g.adj, k=p["k"], laplacian=p["laplacian"], rng=p["seed"])
+    # a k-means cluster may be spatially disconnected; regions are its connected pieces
+    a, b = g.i, g.j
+    same = clusters[a] == clusters[b]
+    n = len(g.qt.leaves)
+    conn = sp.coo_array((np.ones(int(same.sum())), (a[same], b[same])), shape=(n, n)).tocsr()
+    _, lab = sp.csgraph.connected_components(conn, directed=False)
+    g.timings.update(spectral=time.perf_counter() - t0)
+    return chowliu.canonical_labels(lab.astype(np.int64)), None
+
+
+_COMMON = (
+    Param("min_cell_m", float, 0.4, "side of the finest quadtree cell; converted to the largest power-of-two "
+          "number of map cells not above it (about half a door width works best)", "m", 0.0, 1e6),
+    Param("max_depth", int, None, "maximum quadtree depth (root = 0); overrides min_cell_m", None, 1, 24,
+          nullable=True),
+    Param("mixed", str, "strict", "rule for a mixed cell at the maximum depth: strict = only all-free cells "
+          "count, majority = more than half free counts", choices=quadtree.MIXED_RULES),
+    Param("min_region_m2", float, 4.0, "regions smaller than this merge into the neighbour with the longest "
+          "shared boundary (noise removal)", "m^2", 0.0, 1e9),
+)
+_MI = (
+    Param("threshold", float, 2.0, "Chow-Liu tree edges with MI below this are cut", "bits", -64.0, 64.0),
+    Param("support", str, "neighbours", "who supports a pair in P(N|x,y)", choices=mi.SUPPORT_RULES),
+    Param("empty", str, "zero_entropy", "value of a pair with no common neighbour", choices=mi.EMPTY_RULES),
+    Param("symmetry", str, "mean", "symmetrisation of I(x,y) and I(y,x)", choices=mi.SYMMETRY_RULES),
+)
+_SPECTRAL = (
+    Param("k", int, 8, "number of clusters (rooms)", None, 1, 100000),
+    Param("laplacian", str, "sym", "normalised Laplacian", choices=spectral.LAPLACIANS),
+    Param("seed", int, 0, "random seed of the eigensolver start vector and k-means", None, 0, 2**31 - 1),
+)
+
+METHODS: dict[str, Method] = {
+    "mi": Method("mi", "the paper's method: MI graph over quadtree cells, Chow-Liu tree cut at a threshold "
+                 "(Liu, Colas & Siegwart 2011, Alg. 2)", _COMMON + _MI, _label_mi),
+    "spectral": Method("spectral", "spectral clustering of the cell graph into k clusters (the paper's "
+                       "baseline, Alg. 1)", _COMMON + _SPECTRAL, _label_spectral),
+}
+DEFAULT_METHOD = "mi"
+
+
+def get_method(name: str) -> Method:
+    """The registered method called ``name``; an unknown name lists the known ones."""
+    try:
+        return METHODS[name]
+    except (KeyError, TypeError) as err:
+        raise UnknownMethodError(f"unknown method {name!r}; known methods: {sorted(METHODS)}") from err
+
+
+def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | None = None) -> Graph:
+    """Quadtree (Sec. II) and cell graph (eq. 1) of a grid, with stage timings."""
+    t0 = time.perf_counter()
+    finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
+    qt = quadtree.decompose(grid.free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"],
+                            max_leaves=max_leaves)
+    t1 = time.perf_counter()
+    adj = common_edges(qt, grid.resolution)
+    i, j = edge_list(adj)
+    return Graph(grid, qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1})
+
+
+def _finish(
+    g: Graph, method: Method, p: dict[str, Any], labels: NDArray[np.int64], tree: Tree | None
+) -> Segmentation:
+    t0 = time.perf_counter()
+    area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
+    labels = chowliu.merge_small_regions(labels, area, g.adj, p["min_region_m2"])
+    t1 = time.perf_counter()
+    raster = paint_leaves(g.qt, labels, g.grid.shape)
+    raster = fill_free(raster, g.grid.free, max_steps=4 * g.qt.finest)
+    g.timings.update(merge=t1 - t0, raster=time.perf_counter() - t1)
+    params = dict(p)
+    params["finest_cells"] = g.qt.finest
+    params["depth"] = g.qt.max_depth
+    return Segmentation(grid=g.grid, leaves=g.qt.leaves, leaf_labels=labels, label_raster=raster,
+                        n_regions=int(labels.max()) + 1 if len(labels) else 0, tree=tree,
+                        method=method.name, params=params, timings=dict(g.timings))
+
+
+def segment(
+    grid: OccupancyGrid, *, method: str = DEFAULT_METHOD, max_leaves: int | None = None, **params: Any
+) -> Segmentation:
+    """Segment the free space of an occupancy grid into regions.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The map.
+    method : str, keyword-only
+        A name from :data:`METHODS` (``get_method`` lists them).
+    max_leaves : int, optional, keyword-only
+        Refuse maps that decompose into more quadtree leaves (a service limit).
+    **params
+        The method's parameters (``METHODS[method].params``); unknown names raise.
+
+    Returns
+    -------
+    Segmentation
+
+    Examples
+    --------
+    Two 2 m x 2 m rooms joined by a door:
+
+    >>> free = np.zeros((40, 90), bool); free[:, :40] = True; free[:, 50:] = True; free[15:25, 40:50] = True
+    >>> g = OccupancyGrid(np.where(free, 0, 100).astype(np.int8), 0.05)
+    >>> segment(g).n_regions
+    2
+    """
+    m = get_method(method)
+    p = m.resolve(params)
+    g = build_graph(grid, p, max_leaves=max_leaves)
+    labels, tree = m.label(g, p)
+    return _finish(g, m, p, labels, tree)
+
+
+def resegment(seg: Segmentation, *, threshold: float, region: int | None = None) -> Segmentation:
+    """Re-cut a tree-based segmentation at another threshold without rebuilding the graph.
+
+    With ``region`` given, only that region is split further (the paper's Fig. 7b).
+    """
+    if seg.tree is None:
+        raise ParameterError(f"method {seg.method!r} has no tree to re-cut; re-run segment() instead")
+    m = get_method(seg.method)
+    p = {k: v for k, v in seg.params.items() if k in {q.name for q in m.params}}
+    p["threshold"] = Param("threshold", float, 0.0, "").check(threshold)
+    g = build_graph(seg.grid, p)
+    if region is None:
+        labels = chowliu.cut(seg.tree, threshold)
+    else:
+        labels = chowliu.recut_region(seg.tree, seg.leaf_labels, region, threshold)
+        p["min_region_m2"] = 0.0
+    return _finish(g, m, p, labels, seg.tree)
