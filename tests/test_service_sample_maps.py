@@ -1,0 +1,62 @@
+"""The bundled sample maps: regenerating them gives the committed bytes, and they load as described."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from segmentation import load_map
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "sample_maps"
+NAMES = ["floorplan", "floorplan_clutter", "extreme", "island", "office_1000"]
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location("sample_maps_generate", SAMPLES / "generate.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_regenerating_gives_identical_bytes(tmp_path: Path) -> None:
+    written = _generator().write_all(tmp_path)
+    assert sorted(p.name for p in written) == sorted(
+        f"{n}{suffix}" for n in NAMES for suffix in (".yaml", ".pgm", "_gt.png")
+    )
+    for path in written:
+        assert path.read_bytes() == (SAMPLES / path.name).read_bytes(), f"{path.name} differs: rerun generate.py"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_package_copy_matches(name: str) -> None:
+    for suffix in (".yaml", ".pgm"):
+        packaged = ROOT / "service" / "samples" / f"{name}{suffix}"
+        assert packaged.read_bytes() == (SAMPLES / f"{name}{suffix}").read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("name", "size_m", "rooms"),
+    [
+        ("floorplan", (27.0, 17.0), 9),  # corridor + 8 rooms, 1 m of unknown around the building
+        ("floorplan_clutter", (27.0, 17.0), 9),
+        ("extreme", (30.0, 17.0), 2),  # corridor + round room
+        ("island", (21.0, 13.0), 3),  # two rooms + the shed
+        ("office_1000", (50.0, 50.0), 21),
+    ],
+)
+def test_sample_map_loads_with_ground_truth(name: str, size_m: tuple[float, float], rooms: int) -> None:
+    grid = load_map(SAMPLES / f"{name}.yaml")
+    assert grid.resolution == 0.05
+    assert (grid.width * 0.05, grid.height * 0.05) == pytest.approx(size_m)
+    gt = cv2.imread(str(SAMPLES / f"{name}_gt.png"), cv2.IMREAD_UNCHANGED)[::-1]
+    assert gt.shape == grid.shape
+    assert sorted(np.unique(gt[gt > 0]).tolist()) == list(range(1, rooms + 1))
+    assert grid.free[gt > 0].all(), "ground-truth rooms cover free cells only"
