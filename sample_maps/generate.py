@@ -63,11 +63,11 @@ class Plan:
         self.gt[y0:y1, x0:x1] = 0
 
     def hdoor(self, x: int, wall_y: int) -> None:
-        """A door of width DOOR starting at column ``x`` through the horizontal wall starting at row ``wall_y``."""
+        """A door of width DOOR from column ``x`` through the horizontal wall starting at row ``wall_y``."""
         self.door(x, wall_y, x + DOOR, wall_y + WALL)
 
     def vdoor(self, wall_x: int, y: int) -> None:
-        """A door of width DOOR starting at row ``y`` through the vertical wall starting at column ``wall_x``."""
+        """A door of width DOOR from row ``y`` through the vertical wall starting at column ``wall_x``."""
         self.door(wall_x, y, wall_x + WALL, y + DOOR)
 
 
@@ -242,7 +242,11 @@ def render(name: str) -> dict[str, bytes]:
     """The files of one sample map, by file name."""
     draw, origin = MAPS[name]
     plan = draw()
-    return {f"{name}.yaml": _yaml(name, origin), f"{name}.pgm": _pgm(plan.img), f"{name}_gt.png": _png(plan.gt)}
+    return {
+        f"{name}.yaml": _yaml(name, origin),
+        f"{name}.pgm": _pgm(plan.img),
+        f"{name}_gt.png": _png(plan.gt),
+    }
 
 
 def write_all(out: Path) -> list[Path]:
@@ -259,8 +263,10 @@ def write_all(out: Path) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", type=Path, default=None,
-                        help="output folder (default: sample_maps/, with a copy of the maps in service/samples/)")
+    parser.add_argument(
+        "--out", type=Path, default=None,
+        help="output folder (default: sample_maps/, plus a copy of the maps in service/samples/)",
+    )
     args = parser.parse_args(argv)
     out = args.out or HERE
     written = write_all(out)

@@ -32,7 +32,8 @@ def test_regenerating_gives_identical_bytes(tmp_path: Path) -> None:
         f"{n}{suffix}" for n in NAMES for suffix in (".yaml", ".pgm", "_gt.png")
     )
     for path in written:
-        assert path.read_bytes() == (SAMPLES / path.name).read_bytes(), f"{path.name} differs: rerun generate.py"
+        same = path.read_bytes() == (SAMPLES / path.name).read_bytes()
+        assert same, f"{path.name} differs from the committed file: rerun sample_maps/generate.py"
 
 
 @pytest.mark.parametrize("name", NAMES)
