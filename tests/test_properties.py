@@ -141,7 +141,9 @@ def _check_coverage(grid: OccupancyGrid, seg: Any) -> None:
 
 @_SETTINGS
 @given(grid=grids(), call=calls())
-def test_only_documented_errors_and_valid_regions(grid: OccupancyGrid, call: tuple[str, dict[str, Any]]) -> None:
+def test_only_documented_errors_and_valid_regions(
+    grid: OccupancyGrid, call: tuple[str, dict[str, Any]]
+) -> None:
     method, params = call
     try:
         seg = segment(grid, method=method, **params)
@@ -204,7 +206,9 @@ _SPECTRAL_EMPTY = pytest.mark.xfail(
         pytest.param(np.pad(np.array([[FREE]]), 3, constant_values=OCCUPIED), 1, id="one-free-pixel"),
     ],
 )
-def test_degenerate_maps(request: pytest.FixtureRequest, cells: np.ndarray, n_regions: int, method: str) -> None:
+def test_degenerate_maps(
+    request: pytest.FixtureRequest, cells: np.ndarray, n_regions: int, method: str
+) -> None:
     if method == "spectral" and n_regions == 0:
         request.applymarker(_SPECTRAL_EMPTY)
     grid = OccupancyGrid(cells.astype(np.int8), 0.05)
