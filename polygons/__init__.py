@@ -1,0 +1,25 @@
+"""Region shapes, topological map, GeoJSON and pictures from a label raster.
+
+Everything here is a pure function of a label raster (``Segmentation.label_raster``: region
+index + 1, 0 = none, row 0 at the bottom) and its :class:`segmentation.grid.OccupancyGrid`.
+Geometry is built in grid coordinates and transformed to the ``"map"`` frame (metres) or the
+``"pixel"`` frame (image coordinates, y down) at the end.
+"""
+
+from .geojson import to_feature_collection
+from .rasterize import regions_to_label_raster
+from .render import render_png
+from .shapes import Rectangles, RegionShapes, rectangles, region_shapes
+from .topology import Passages, passages
+
+__all__ = [
+    "Passages",
+    "Rectangles",
+    "RegionShapes",
+    "passages",
+    "rectangles",
+    "region_shapes",
+    "regions_to_label_raster",
+    "render_png",
+    "to_feature_collection",
+]

@@ -1,0 +1,205 @@
+"""Regions and passages as an RFC 7946 GeoJSON FeatureCollection, and back to a raster.
+
+Coordinates are map-frame metres (``frame="map"``, the nav_msgs map frame, x right and
+y up) or image pixels (``frame="pixel"``: x right, y down, origin at the top-left corner
+of the image). Neither is WGS 84, so the collection carries a foreign member
+``"regionmap"`` describing the frame (resolution, origin, size), the segmentation method
+and its parameters. Rings are oriented after the transform: exteriors counter-clockwise,
+holes clockwise, as RFC 7946 section 3.1.6 asks.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from segmentation.errors import ParameterError
+from segmentation.grid import OccupancyGrid
+from segmentation.result import Segmentation
+
+from ._common import check_names, metres_per_unit, resolve_source
+from .shapes import RegionShapes, region_shapes
+from .topology import Passages, passages
+
+__all__ = ["FOREIGN_MEMBER", "to_feature_collection"]
+
+FOREIGN_MEMBER = "regionmap"
+
+
+def _decimals(grid: OccupancyGrid, frame: str, decimals: int | None) -> int:
+    """Decimals kept in coordinates: about 1e-4 of a cell, at least 6 (micrometres, micropixels)."""
+    if decimals is None:
+        return max(6, math.ceil(-math.log10(grid.resolution)) + 4) if frame == "map" else 6
+    if isinstance(decimals, bool) or not isinstance(decimals, int) or not 0 <= decimals <= 15:
+        raise ParameterError(f"decimals must be an integer in 0..15, got {decimals!r}")
+    return decimals
+
+
+def _geometry_dicts(geoms: NDArray[np.object_], decimals: int) -> list[dict[str, Any]]:
+    """GeoJSON geometry objects of ``geoms`` with coordinates rounded to ``decimals``."""
+    rounded = shapely.transform(geoms, lambda c: np.round(c, decimals))
+    return [json.loads(text) for text in shapely.to_geojson(rounded).tolist()]
+
+
+def _region_features(
+    shapes: RegionShapes,
+    links: Passages,
+    *,
+    scale: float,
+    decimals: int,
+    names: dict[int, str],
+    n_cells: NDArray[np.int64] | None,
+) -> list[dict[str, Any]]:
+    """One Feature per region, in id order."""
+    lut = shapes.id_lut
+    neighbours: dict[int, list[int]] = {}
+    for a, b in lut[links.pairs].tolist() if len(links) else []:
+        neighbours.setdefault(a, []).append(b)
+        neighbours.setdefault(b, []).append(a)
+    geometries = _geometry_dicts(shapes.geoms, decimals)
+    parts = _geometry_dicts(shapes.convex_parts, decimals) if shapes.convex_parts is not None else None
+    areas = shapely.area(shapes.geoms) * scale**2
+    perimeters = shapely.length(shapes.geoms) * scale
+    centroids = shapely.get_coordinates(shapely.centroid(shapes.geoms)).round(decimals)
+    bounds = shapely.bounds(shapes.geoms).round(decimals)
+    points = shapes.label_points.round(decimals)
+    features = []
+    for i, rid in enumerate(shapes.ids.tolist()):
+        props: dict[str, Any] = {
+            "kind": "region",
+            "id": rid,
+            "name": names.get(rid),
+            "area_m2": round(float(areas[i]), 2 * decimals),
+            "perimeter_m": round(float(perimeters[i]), decimals),
+            "centroid": centroids[i].tolist(),
+            "label_point": points[i].tolist(),
+            "bbox": bounds[i].tolist(),
+            "neighbours": sorted(neighbours.get(rid, [])),
+            "n_cells": None if n_cells is None else int(n_cells[shapes.labels[i]]),
+            "n_pixels": int(shapes.n_pixels[i]),
+            "n_parts": int(shapes.n_parts[i]),
+            "disconnected": bool(shapes.n_parts[i] > 1),
+        }
+        if parts is not None:
+            props["convex_parts"] = parts[i]
+        features.append(
+            {"type": "Feature", "id": f"region-{rid}", "geometry": geometries[i], "properties": props}
+        )
+    return features
+
+
+def _passage_features(links: Passages, lut: NDArray[np.int64], decimals: int) -> list[dict[str, Any]]:
+    """One Feature per pair of adjacent regions, sorted by their ids."""
+    if len(links) == 0:
+        return []
+    ids = np.sort(lut[links.pairs], axis=1)
+    order = np.lexsort((ids[:, 1], ids[:, 0]))
+    geometries = _geometry_dicts(links.geoms[order], decimals)
+    features = []
+    for k, i in enumerate(order.tolist()):
+        a, b = ids[i].tolist()
+        props = {"kind": "passage", "regions": [a, b], "length_m": round(float(links.lengths_m[i]), decimals)}
+        features.append(
+            {"type": "Feature", "id": f"passage-{a}-{b}", "geometry": geometries[k], "properties": props}
+        )
+    return features
+
+
+def _leaf_counts(seg: Segmentation | None) -> NDArray[np.int64] | None:
+    """Quadtree leaves per raster value (index + 1), or None without a segmentation."""
+    if seg is None:
+        return None
+    labels = np.asarray(seg.leaf_labels, dtype=np.int64)
+    return np.bincount(labels[labels >= 0] + 1, minlength=int(seg.n_regions) + 1)
+
+
+def to_feature_collection(
+    source: Segmentation | NDArray[np.integer],
+    grid: OccupancyGrid | None = None,
+    *,
+    frame: str = "map",
+    simplify_m: float | None = None,
+    convex_parts: bool = False,
+    names: Mapping[int, str] | None = None,
+    decimals: int | None = None,
+) -> dict[str, Any]:
+    """Regions and passages of a segmentation as a GeoJSON FeatureCollection (a dict).
+
+    Parameters
+    ----------
+    source : Segmentation or ndarray of int, shape (height, width)
+        A segmentation, or a label raster (index + 1, 0 = none, row 0 at the bottom).
+    grid : OccupancyGrid, optional
+        Required with a raster; defaults to ``source.grid`` for a Segmentation.
+    frame : {"map", "pixel"}, keyword-only
+        Map-frame metres, or image pixels (y down, origin top-left).
+    simplify_m : float or None, keyword-only
+        Coverage simplification tolerance in metres (see :func:`polygons.region_shapes`).
+        Passages are always exact.
+    convex_parts : bool, keyword-only
+        Add ``properties.convex_parts``: a GeoJSON MultiPolygon of the region's rectangles.
+    names : mapping of int to str, keyword-only
+        Region id -> name; unnamed regions get ``name: null``.
+    decimals : int, keyword-only
+        Decimals kept in coordinates (metres or pixels). Default: 6, or enough to keep
+        1e-4 of a cell on grids finer than 1 cm. Pixel-frame vertices are integers anyway
+        (simplification only drops vertices).
+
+    Returns
+    -------
+    dict
+        ``{"type": "FeatureCollection", "features": [...], "regionmap": {...}}``. Region
+        features first (``properties.kind == "region"``, id order), then passages
+        (``"passage"``). Region properties: ``id`` (1..R by decreasing area, then lowest y,
+        then x of the label point in grid coordinates), ``name``, ``area_m2``,
+        ``perimeter_m``, ``centroid``, ``label_point`` (inside the region), ``bbox``
+        (``[minx, miny, maxx, maxy]``), ``neighbours`` (ids), ``n_cells`` (quadtree leaves,
+        null without a Segmentation), ``n_pixels``, ``n_parts``, ``disconnected``.
+        ``regionmap.region_ids_by_label[i]`` is the id of segmentation region ``i`` (null
+        when empty).
+
+    Notes
+    -----
+    ``json.dumps`` of the result is valid RFC 7946 apart from the coordinate reference:
+    generic readers (``shapely.geometry.shape``) read every geometry back.
+    """
+    raster, grid, seg = resolve_source(source, grid)
+    scale = metres_per_unit(grid, frame)
+    places = _decimals(grid, frame, decimals)
+    shapes = region_shapes(raster, grid, frame=frame, simplify_m=simplify_m, convex_parts=convex_parts)
+    links = passages(raster, grid, frame=frame)
+    n_labels = int(seg.n_regions) if seg is not None else int(raster.max(initial=0))
+    lut = np.zeros(max(n_labels, int(shapes.labels.max(initial=0))) + 1, dtype=np.int64)
+    lut[shapes.labels] = shapes.ids
+    features = _region_features(
+        shapes,
+        links,
+        scale=scale,
+        decimals=places,
+        names=check_names(names, shapes.ids),
+        n_cells=_leaf_counts(seg),
+    )
+    features += _passage_features(links, lut, places)
+    ox, oy, yaw = grid.origin
+    meta = {
+        "frame": frame,
+        "units": "m" if frame == "map" else "px",
+        "y_axis": "up" if frame == "map" else "down",
+        "resolution": grid.resolution,
+        "origin": [ox, oy, yaw],
+        "width": grid.width,
+        "height": grid.height,
+        "method": seg.method if seg is not None else None,
+        "params": dict(seg.params) if seg is not None else {},
+        "simplify_m": shapes.simplify_m,
+        "simplify_m_requested": simplify_m,
+        "n_regions": len(shapes),
+        "region_ids_by_label": [int(v) or None for v in lut[1 : n_labels + 1].tolist()],
+    }
+    return {"type": "FeatureCollection", "features": features, FOREIGN_MEMBER: meta}

@@ -1,0 +1,221 @@
+"""A PNG picture of a segmentation: map shades, coloured regions, passages, ids, scale bar.
+
+Drawn in the pixel frame (image row 0 at the top, the grid flipped), upscaled by an
+integer factor for small maps so that text stays legible. Colours are deterministic:
+region ``i`` gets palette colour ``(i - 1) mod 12`` unless a neighbour with a smaller id
+already has it, then the first colour no such neighbour uses (greedy colouring in id
+order), so adjacent regions differ whenever the palette allows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import cv2
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from segmentation.errors import ParameterError
+from segmentation.grid import FREE_MAX, OccupancyGrid, image_rows
+from segmentation.result import Segmentation
+
+from ._common import check_names, resolve_source
+from .shapes import region_shapes
+from .topology import passages
+
+__all__ = ["PALETTE", "render_png"]
+
+# BGR, a qualitative palette (Tableau 10 + 2) that stays readable blended over light grey.
+PALETTE = np.array(
+    [
+        (180, 119, 31), (14, 127, 255), (44, 160, 44), (40, 39, 214), (189, 103, 148), (75, 86, 140),
+        (194, 119, 227), (34, 189, 188), (207, 190, 23), (127, 127, 127), (120, 187, 255), (138, 223, 152),
+    ],
+    dtype=np.uint8,
+)  # fmt: skip
+_PASSAGE_BGR = (0, 0, 230)
+_OUTLINE_BGR = (40, 40, 40)
+_FILL_ALPHA = 0.55
+_MIN_SIDE_PX = 480  # small maps are upscaled to about this size
+_MAX_AUTO_SCALE = 64
+_BAR_LENGTHS_M = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
+
+
+def _shades(grid: OccupancyGrid) -> NDArray[np.uint8]:
+    """Grey level per cell, image rows: free light, unknown mid grey, occupied dark (by occupancy)."""
+    lut = np.zeros(256, dtype=np.uint8)  # indexed by the int8 value seen as uint8 (-1 -> 255)
+    lut[255] = 160
+    lut[: FREE_MAX + 1] = 248
+    lut[FREE_MAX + 1 : 101] = np.linspace(200, 30, 100 - FREE_MAX).round().astype(np.uint8)
+    cells = np.ascontiguousarray(image_rows(grid.cells)).view(np.uint8)
+    return cv2.LUT(cells, lut)
+
+
+def _colours(n: int, pairs: NDArray[np.int64]) -> NDArray[np.uint8]:
+    """Palette colour per id 1..n (row 0 unused): greedy colouring of the adjacency in id order."""
+    adjacent: list[set[int]] = [set() for _ in range(n + 1)]
+    for a, b in pairs.tolist():
+        adjacent[a].add(b)
+        adjacent[b].add(a)
+    choice = np.zeros(n + 1, dtype=np.int64)
+    for rid in range(1, n + 1):
+        used = {int(choice[j]) for j in adjacent[rid] if j < rid}
+        preferred = (rid - 1) % len(PALETTE)
+        free = [k for k in range(len(PALETTE)) if k not in used]
+        choice[rid] = preferred if preferred not in used or not free else free[0]
+    return PALETTE[choice]
+
+
+def _auto_scale(grid: OccupancyGrid, scale: int | None) -> int:
+    if scale is None:
+        return int(min(_MAX_AUTO_SCALE, max(1, math.ceil(_MIN_SIDE_PX / max(grid.width, grid.height, 1)))))
+    if (
+        isinstance(scale, bool)
+        or not isinstance(scale, int | np.integer)
+        or not 1 <= scale <= _MAX_AUTO_SCALE
+    ):
+        raise ParameterError(f"scale must be an integer in 1..{_MAX_AUTO_SCALE}, got {scale!r}")
+    return int(scale)
+
+
+def _text(img: NDArray[np.uint8], text: str, centre: tuple[float, float], size: float) -> None:
+    """Draw ``text`` centred on ``centre`` (pixels), dark on a white halo.
+
+    The halo is the dilated glyph mask: a thicker putText would also space glyphs wider.
+    """
+    font, thick = cv2.FONT_HERSHEY_SIMPLEX, max(1, round(size * 2))
+    halo = max(2, round(size * 2.5))
+    (tw, th), base = cv2.getTextSize(text, font, size, thick)
+    pad = halo + thick
+    mask = np.zeros((th + base + 2 * pad, tw + 2 * pad), dtype=np.uint8)
+    cv2.putText(mask, text, (pad, pad + th), font, size, 255, thick, cv2.LINE_AA)
+    ring = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * halo + 1, 2 * halo + 1)))
+    x0, y0 = round(centre[0] - tw / 2) - pad, round(centre[1] - th / 2) - pad
+    # Clip the text box to the image.
+    ix0, iy0 = max(x0, 0), max(y0, 0)
+    ix1, iy1 = min(x0 + mask.shape[1], img.shape[1]), min(y0 + mask.shape[0], img.shape[0])
+    if ix1 <= ix0 or iy1 <= iy0:
+        return
+    sl = (slice(iy0 - y0, iy1 - y0), slice(ix0 - x0, ix1 - x0))
+    roi = img[iy0:iy1, ix0:ix1].astype(np.float64)
+    for alpha, value in ((ring[sl], 255.0), (mask[sl], 20.0)):
+        a = alpha[..., None] / 255.0
+        roi = roi * (1 - a) + value * a
+    img[iy0:iy1, ix0:ix1] = np.rint(roi).astype(np.uint8)
+
+
+def _scale_bar(img: NDArray[np.uint8], px_per_m: float, size: float) -> None:
+    """A bar of a round length, at most a quarter of the image width, bottom left, with its label."""
+    h, w = img.shape[:2]
+    fits = [m for m in _BAR_LENGTHS_M if m * px_per_m <= 0.25 * w]
+    length_m = fits[-1] if fits else _BAR_LENGTHS_M[0]
+    length = max(1, round(length_m * px_per_m))
+    thick = max(2, round(size * 5))
+    margin = max(8, round(size * 18))
+    x0, y = margin, h - margin
+    cv2.line(img, (x0, y), (x0 + length, y), (255, 255, 255), thick + 4)
+    cv2.line(img, (x0, y), (x0 + length, y), (20, 20, 20), thick)
+    label = f"{length_m:g} m"
+    (_, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, size, max(1, round(size * 2)))
+    _text(img, label, (x0 + length / 2, y - thick - th), size)
+
+
+def _fill(ids: NDArray[np.int32], grey: NDArray[np.uint8], colours: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """BGR image: region colours blended over the grey map, one table lookup per pixel."""
+    levels = np.arange(256, dtype=np.float64)[None, :, None]
+    table = np.rint(_FILL_ALPHA * colours[:, None, :] + (1 - _FILL_ALPHA) * levels).astype(np.uint8)
+    table[0] = np.repeat(np.arange(256, dtype=np.uint8)[:, None], 3, axis=1)  # id 0: plain grey
+    packed = np.zeros((table.shape[0] * 256, 4), dtype=np.uint8)
+    packed[:, :3] = table.reshape(-1, 3)
+    index = ids * 256
+    index += grey
+    bgra = packed.view(np.uint32).ravel()[index].view(np.uint8).reshape(*ids.shape, 4)
+    return cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
+
+
+def _outline(img: NDArray[np.uint8], ids: NDArray[np.int32], factor: int) -> None:
+    """Darken the pixels along region boundaries (ids in image rows, img upscaled by ``factor``)."""
+    if factor > 1:
+        ids = cv2.resize(ids, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST)
+    edge = np.zeros(ids.shape, dtype=np.uint8)
+    edge[:, 1:] |= ids[:, 1:] != ids[:, :-1]
+    edge[1:, :] |= ids[1:, :] != ids[:-1, :]
+    width = max(1, factor // 12)
+    if width > 1:
+        edge = cv2.dilate(edge, np.ones((width, width), np.uint8))
+    img[edge.astype(bool)] = _OUTLINE_BGR
+
+
+def _paths(lines: NDArray[np.object_]) -> list[NDArray[np.float64]]:
+    """Coordinates of each LineString / LinearRing."""
+    coords, index = shapely.get_coordinates(lines, return_index=True)
+    return np.split(coords, np.flatnonzero(np.diff(index)) + 1) if coords.size else []
+
+
+def _polylines(img, lines: list[NDArray[np.float64]], colour, thickness: int, scale: int) -> None:
+    """Draw pixel-frame polylines at ``scale`` (cell corners land between pixels)."""
+    shift = 2
+    if lines:
+        flat = np.rint((np.concatenate(lines) * scale - 0.5) * (1 << shift)).astype(np.int32)
+        pts = np.split(flat, np.cumsum([len(line) for line in lines[:-1]]))
+        cv2.polylines(img, pts, False, colour, thickness, cv2.LINE_8, shift)
+
+
+def render_png(
+    source: Segmentation | NDArray[np.integer],
+    grid: OccupancyGrid | None = None,
+    *,
+    names: Mapping[int, str] | None = None,
+    scale: int | None = None,
+    show_passages: bool = True,
+    show_labels: bool = True,
+) -> bytes:
+    """Render the map and its regions as a PNG image.
+
+    Parameters
+    ----------
+    source : Segmentation or ndarray of int, shape (height, width)
+        A segmentation, or a label raster (index + 1, 0 = none, row 0 at the bottom).
+    grid : OccupancyGrid, optional
+        Required with a raster; defaults to ``source.grid``.
+    names : mapping of int to str, keyword-only
+        Region id -> text written at its label point instead of the id. Hershey fonts
+        draw ASCII only.
+    scale : int, keyword-only
+        Integer upscaling factor (1..64); default: enough for about 480 px on the long side.
+    show_passages, show_labels : bool, keyword-only
+        Draw passages as thick lines / region ids or names.
+
+    Returns
+    -------
+    bytes
+        PNG of ``(height * scale, width * scale)`` pixels, BGR, top row = top of the map.
+        The same input gives the same bytes.
+    """
+    raster, grid, _ = resolve_source(source, grid)
+    factor = _auto_scale(grid, scale)
+    shapes = region_shapes(raster, grid, frame="pixel")
+    links = passages(raster, grid, frame="pixel")
+    lut = shapes.id_lut
+    colours = _colours(len(shapes), lut[links.pairs] if len(links) else np.zeros((0, 2), np.int64))
+    ids = lut.astype(np.int32)[image_rows(raster)]
+    img = _fill(ids, _shades(grid), colours)
+    if factor > 1:
+        img = cv2.resize(img, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST)
+    size = float(np.clip(max(img.shape[:2]) / 750.0, 0.6, 3.0))
+    _outline(img, ids, factor)
+    if show_passages:
+        doors = _paths(shapely.get_parts(links.geoms))
+        _polylines(img, doors, _PASSAGE_BGR, max(3, round(size * 5), factor // 3), factor)
+    names = check_names(names, shapes.ids)
+    if show_labels:
+        for rid, (u, v) in zip(shapes.ids.tolist(), shapes.label_points.tolist(), strict=True):
+            text = names.get(rid, str(rid))
+            _text(img, text, (u * factor, v * factor), size)
+    _scale_bar(img, factor / grid.resolution, size)
+    ok, png = cv2.imencode(".png", img)
+    if not ok:
+        raise RuntimeError("cv2.imencode failed to encode the rendered image")
+    return png.tobytes()

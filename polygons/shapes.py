@@ -1,0 +1,245 @@
+"""Region shapes from a label raster: exact polygons, convex parts, coverage simplification.
+
+All geometry is built in grid coordinates (cell ``[r, c]`` covers ``[c, c + 1] x [r, r + 1]``,
+see ``segmentation.grid``) and transformed to the requested frame at the end, so every
+vertex of an unsimplified shape is an exact cell corner.
+
+Region ids are stable and deterministic: regions are ordered by decreasing area (cells),
+then by the lowest ``y``, then ``x`` of their label point in grid coordinates, and
+numbered ``1..R``. They do not depend on the frame nor on the simplification.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from segmentation.errors import ParameterError
+from segmentation.grid import OccupancyGrid
+
+from ._common import check_raster, run_bounds, to_frame
+from ._trace import assemble_polygons, trace_rings
+
+__all__ = ["RegionShapes", "Rectangles", "rectangles", "region_shapes"]
+
+_SIMPLIFY_RETRIES = 4  # halve the tolerance this many times before giving up on simplifying
+
+
+@dataclass(frozen=True, eq=False)
+class Rectangles:
+    """Axis-aligned rectangles tiling the labelled cells, in grid cells (half-open ranges).
+
+    Rectangle ``i`` covers rows ``row0[i]..row1[i] - 1`` and columns ``col0[i]..col1[i] - 1``,
+    all of raster value ``label[i]``; rectangles are sorted by (label, col0, col1, row0).
+    """
+
+    label: NDArray[np.int64]
+    row0: NDArray[np.int64]
+    row1: NDArray[np.int64]
+    col0: NDArray[np.int64]
+    col1: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return int(self.label.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class RegionShapes:
+    """One (Multi)Polygon per non-empty region, in id order.
+
+    Attributes
+    ----------
+    ids : ndarray of int64, shape (R,)
+        ``1..R``.
+    labels : ndarray of int64, shape (R,)
+        Label-raster value (segmentation region index + 1) of each region.
+    geoms : ndarray of object, shape (R,)
+        Polygon, or MultiPolygon for a region of several 4-connected parts, in ``frame``;
+        exterior rings counter-clockwise, holes clockwise.
+    n_parts : ndarray of int64, shape (R,)
+        4-connected parts of each region (``> 1`` means disconnected).
+    n_pixels : ndarray of int64, shape (R,)
+        Labelled grid cells of each region.
+    label_points : ndarray of float64, shape (R, 2)
+        A point inside each region (centre of its maximum inscribed circle), in ``frame``.
+    convex_parts : ndarray of object, shape (R,), or None
+        MultiPolygon of the rectangles of each region (exact, never simplified).
+    frame : str
+        ``"map"`` (metres) or ``"pixel"`` (image pixels, y down).
+    simplify_m : float or None
+        Tolerance actually applied (metres), None when the shapes are exact. May be smaller
+        than the one requested, see :func:`region_shapes`.
+    """
+
+    ids: NDArray[np.int64]
+    labels: NDArray[np.int64]
+    geoms: NDArray[np.object_]
+    n_parts: NDArray[np.int64]
+    n_pixels: NDArray[np.int64]
+    label_points: NDArray[np.float64]
+    convex_parts: NDArray[np.object_] | None
+    frame: str
+    simplify_m: float | None
+
+    def __len__(self) -> int:
+        return int(self.ids.shape[0])
+
+    @property
+    def id_lut(self) -> NDArray[np.int64]:
+        """Lookup table raster value -> region id (0 where no region): ``id_lut[label_raster]``."""
+        lut = np.zeros(int(self.labels.max(initial=0)) + 1, dtype=np.int64)
+        lut[self.labels] = self.ids
+        return lut
+
+
+def rectangles(label_raster: NDArray[np.integer]) -> Rectangles:
+    """Decompose the labelled cells into rectangles (the convex parts of each region).
+
+    Horizontal runs of one label are found per row (a numpy diff), then runs with the same
+    (label, start, end) on consecutive rows are merged into one rectangle. Every labelled
+    cell is in exactly one rectangle; the partition is not the minimum one.
+
+    Parameters
+    ----------
+    label_raster : ndarray of int, shape (height, width)
+        0 = no region, row 0 at the bottom.
+
+    Returns
+    -------
+    Rectangles
+
+    Examples
+    --------
+    >>> r = rectangles(np.array([[1, 1, 0], [1, 1, 2]]))
+    >>> r.label.tolist(), r.row0.tolist(), r.row1.tolist(), r.col0.tolist(), r.col1.tolist()
+    ([1, 2], [0, 1], [2, 2], [0, 2], [2, 3])
+    """
+    raster = np.asarray(label_raster)
+    h, w = raster.shape
+    pad = np.zeros((h, w + 2), dtype=np.int64)
+    pad[:, 1:-1] = raster
+    rows, cols = np.divmod(np.flatnonzero(pad[:, 1:] != pad[:, :-1]), w + 1)
+    # Consecutive changes in one row bound a run; the run's label is the cell after the first.
+    same = rows[1:] == rows[:-1]
+    row, start, end = rows[:-1][same], cols[:-1][same], cols[1:][same]
+    lab = pad[row, start + 1]
+    keep = lab != 0
+    row, start, end, lab = row[keep], start[keep], end[keep], lab[keep]
+    order = np.lexsort((row, end, start, lab))
+    row, start, end, lab = row[order], start[order], end[order], lab[order]
+    first, last = run_bounds(row, lab, start, end)
+    return Rectangles(lab[first], row[first], row[last] + 1, start[first], end[first])
+
+
+def _convex_parts(rects: Rectangles, labels: NDArray[np.int64]) -> NDArray[np.object_]:
+    """MultiPolygon of each label's rectangles (grid coordinates), in the order of ``labels``."""
+    boxes = shapely.box(rects.col0, rects.row0, rects.col1, rects.row1, ccw=True)
+    present = np.unique(rects.label)
+    parts = shapely.multipolygons(boxes, indices=np.searchsorted(present, rects.label))
+    return parts[np.searchsorted(present, labels)]
+
+
+def _label_points(geoms: NDArray[np.object_]) -> NDArray[np.float64]:
+    """Centre of the maximum inscribed circle of each geometry, to one grid cell."""
+    circles = shapely.maximum_inscribed_circle(geoms, 1.0)
+    return shapely.get_coordinates(shapely.get_point(circles, 0))
+
+
+def _simplify(
+    geoms: NDArray[np.object_], tolerance: float, boundary: bool
+) -> tuple[NDArray[np.object_], float]:
+    """Coverage-simplify, halving the tolerance until the result is a valid coverage (0 = gave up)."""
+    for _ in range(_SIMPLIFY_RETRIES + 1):
+        out = shapely.coverage_simplify(geoms, tolerance, simplify_boundary=boundary)
+        ok = shapely.is_valid(out).all() and not shapely.is_empty(out).any()
+        if ok and shapely.coverage_is_valid(shapely.GeometryCollection(list(out))):
+            return out, tolerance
+        tolerance /= 2.0
+    return geoms, 0.0
+
+
+def region_shapes(
+    label_raster: NDArray[np.integer],
+    grid: OccupancyGrid,
+    *,
+    frame: str = "map",
+    simplify_m: float | None = None,
+    convex_parts: bool = False,
+    simplify_boundary: bool = True,
+) -> RegionShapes:
+    """Exact (or coverage-simplified) polygons of every region of a label raster.
+
+    Boundaries follow cell edges exactly; a region with an enclosed obstacle gets a hole,
+    and a region of several 4-connected parts becomes a MultiPolygon. Empty regions
+    (labels absent from the raster) are dropped.
+
+    Parameters
+    ----------
+    label_raster : ndarray of int, shape (height, width)
+        Region index + 1 per cell, 0 = no region, row 0 at the bottom
+        (``Segmentation.label_raster``).
+    grid : OccupancyGrid
+        The grid the raster belongs to (resolution, origin, height).
+    frame : {"map", "pixel"}, keyword-only
+        Output coordinates: map-frame metres or image pixels (y down, top-left origin).
+    simplify_m : float or None, keyword-only
+        Coverage simplification tolerance in metres (Visvalingam-Whyatt, roughly the square
+        root of the triangle areas removed; ``shapely.coverage_simplify``). Shared boundaries
+        are simplified once, so neighbours neither overlap nor gap. If the result is not a
+        valid coverage the tolerance is halved (up to 4 times), then the exact shapes are
+        returned; :attr:`RegionShapes.simplify_m` reports what was applied. None or 0: exact.
+    convex_parts : bool, keyword-only
+        Also return each region's rectangles (:func:`rectangles`), never simplified.
+    simplify_boundary : bool, keyword-only
+        Simplify the outer boundary of the coverage (walls, unknown space) as well as the
+        boundaries between regions.
+
+    Returns
+    -------
+    RegionShapes
+
+    Raises
+    ------
+    ParameterError
+        Unknown frame, negative or non-finite ``simplify_m``, raster of the wrong shape.
+    """
+    raster = check_raster(label_raster, grid)
+    grid.affine(frame)  # validates the frame name before any work
+    if simplify_m is not None and (not math.isfinite(simplify_m) or simplify_m < 0):
+        raise ParameterError(f"simplify_m must be a finite number >= 0 metres or None, got {simplify_m!r}")
+    labels, geoms, n_parts = assemble_polygons(trace_rings(raster))
+    n_pixels = np.rint(shapely.area(geoms)).astype(np.int64)
+    points = _label_points(geoms)
+    order = np.lexsort((points[:, 0], points[:, 1], -n_pixels))
+    labels, geoms, n_parts, n_pixels, points = (
+        labels[order],
+        geoms[order],
+        n_parts[order],
+        n_pixels[order],
+        points[order],
+    )
+    applied = None
+    if simplify_m:
+        geoms, tol = _simplify(geoms, simplify_m / grid.resolution, simplify_boundary)
+        applied = tol * grid.resolution if tol > 0 else None
+        if applied is not None:
+            points = _label_points(geoms)
+    parts = None
+    if convex_parts:
+        parts = to_frame(_convex_parts(rectangles(raster), labels), grid, frame)
+    to_pts = to_frame(shapely.points(points), grid, frame)
+    return RegionShapes(
+        ids=np.arange(1, labels.size + 1, dtype=np.int64),
+        labels=labels,
+        geoms=to_frame(geoms, grid, frame),
+        n_parts=n_parts,
+        n_pixels=n_pixels,
+        label_points=shapely.get_coordinates(to_pts),
+        convex_parts=parts,
+        frame=frame,
+        simplify_m=applied,
+    )

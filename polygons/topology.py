@@ -1,0 +1,125 @@
+"""The topological map: which regions touch, and the passage (shared boundary) between them.
+
+Two regions are adjacent when a cell of one shares an edge with a cell of the other
+(4-neighbourhood); touching at a corner only is not a passage. The passage is the set of
+shared cell edges, merged into a LineString (or MultiLineString where the contact is
+interrupted), and its length is the number of shared edges times the resolution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from segmentation.grid import OccupancyGrid
+
+from ._common import check_raster, run_bounds, to_frame
+
+__all__ = ["Passages", "passages"]
+
+
+@dataclass(frozen=True, eq=False)
+class Passages:
+    """Passages between adjacent regions, sorted by (label_a, label_b).
+
+    Attributes
+    ----------
+    pairs : ndarray of int64, shape (P, 2)
+        Label-raster values ``(a, b)`` with ``a < b`` of the two regions.
+    geoms : ndarray of object, shape (P,)
+        LineString or MultiLineString of the shared boundary, in ``frame``.
+    n_edges : ndarray of int64, shape (P,)
+        Shared cell edges.
+    lengths_m : ndarray of float64, shape (P,)
+        ``n_edges * resolution``.
+    frame : str
+    """
+
+    pairs: NDArray[np.int64]
+    geoms: NDArray[np.object_]
+    n_edges: NDArray[np.int64]
+    lengths_m: NDArray[np.float64]
+    frame: str
+
+    def __len__(self) -> int:
+        return int(self.pairs.shape[0])
+
+    def neighbours(self) -> dict[int, list[int]]:
+        """Label value -> sorted labels of its adjacent regions (regions without any omitted)."""
+        out: dict[int, list[int]] = {}
+        for a, b in self.pairs.tolist():
+            out.setdefault(a, []).append(b)
+            out.setdefault(b, []).append(a)
+        return {k: sorted(v) for k, v in sorted(out.items())}
+
+
+def _edge_runs(lo: NDArray[np.integer], hi: NDArray[np.integer]) -> tuple[NDArray[np.int64], ...]:
+    """Runs of consecutive shared edges between the cells ``lo`` and ``hi`` (same shape).
+
+    Runs go along axis 0 of the arrays. Returns (line, start, stop, a, b): the edge index
+    across the runs, the first and one-past-last index along them, and the label pair.
+    """
+    shared = (lo != hi) & (lo != 0) & (hi != 0)
+    along, line = np.divmod(np.flatnonzero(shared), lo.shape[1])
+    u, v = lo[along, line].astype(np.int64), hi[along, line].astype(np.int64)
+    a, b = np.minimum(u, v), np.maximum(u, v)
+    order = np.lexsort((along, line, b, a))
+    along, line, a, b = along[order], line[order], a[order], b[order]
+    first, last = run_bounds(along, a, b, line)
+    return line[first], along[first], along[last] + 1, a[first], b[first]
+
+
+def passages(label_raster: NDArray[np.integer], grid: OccupancyGrid, *, frame: str = "map") -> Passages:
+    """Shared boundaries of every pair of 4-adjacent regions of a label raster.
+
+    Parameters
+    ----------
+    label_raster : ndarray of int, shape (height, width)
+        Region index + 1 per cell, 0 = no region, row 0 at the bottom.
+    grid : OccupancyGrid
+    frame : {"map", "pixel"}, keyword-only
+
+    Returns
+    -------
+    Passages
+
+    Examples
+    --------
+    Two 2 x 2 rooms side by side share one vertical edge of two cells:
+
+    >>> from segmentation.grid import OccupancyGrid
+    >>> raster = np.array([[1, 1, 2, 2], [1, 1, 2, 2]])
+    >>> p = passages(raster, OccupancyGrid(np.zeros((2, 4), np.int8), resolution=0.05))
+    >>> p.pairs.tolist(), p.lengths_m.round(6).tolist(), p.geoms[0].wkt
+    ([[1, 2]], [0.1], 'LINESTRING (0.1 0, 0.1 0.1)')
+    """
+    raster = check_raster(label_raster, grid)
+    grid.affine(frame)
+    # Vertical edges at x = c + 1 between columns c and c + 1, runs along rows.
+    vx, vy0, vy1, va, vb = _edge_runs(raster[:, :-1], raster[:, 1:])
+    # Horizontal edges at y = r + 1 between rows r and r + 1, runs along columns.
+    hy, hx0, hx1, ha, hb = _edge_runs(raster[:-1].T, raster[1:].T)
+    x0 = np.concatenate([vx + 1, hx0]).astype(np.float64)
+    y0 = np.concatenate([vy0, hy + 1]).astype(np.float64)
+    x1 = np.concatenate([vx + 1, hx1]).astype(np.float64)
+    y1 = np.concatenate([vy1, hy + 1]).astype(np.float64)
+    a, b = np.concatenate([va, ha]), np.concatenate([vb, hb])
+    n_edge = np.concatenate([vy1 - vy0, hx1 - hx0])
+    order = np.lexsort((x0, y0, b, a))
+    x0, y0, x1, y1, a, b, n_edge = (v[order] for v in (x0, y0, x1, y1, a, b, n_edge))
+    key = a * (int(b.max(initial=0)) + 1) + b
+    _, first, group = np.unique(key, return_index=True, return_inverse=True)
+    coords = np.stack([np.stack([x0, y0], axis=1), np.stack([x1, y1], axis=1)], axis=1)
+    lines = shapely.linestrings(coords.reshape(-1, 2), indices=np.repeat(np.arange(x0.size), 2))
+    merged = shapely.line_merge(shapely.multilinestrings(lines, indices=group))
+    counts = np.bincount(group, weights=n_edge, minlength=first.size).astype(np.int64)
+    return Passages(
+        pairs=np.stack([a[first], b[first]], axis=1),
+        geoms=to_frame(merged, grid, frame),
+        n_edges=counts,
+        lengths_m=counts * grid.resolution,
+        frame=frame,
+    )
