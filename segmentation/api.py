@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from . import chowliu, mi, quadtree, spectral
+from . import chowliu, clearance, mi, quadtree, spectral
 from .cellgraph import common_edges, edge_list
 from .errors import ParameterError, UnknownMethodError
 from .grid import OccupancyGrid
@@ -87,6 +87,7 @@ class Method:
     description: str
     params: tuple[Param, ...]
     label: Callable[["Graph", dict[str, Any]], tuple[NDArray[np.int64], Tree | None]]
+    recut: Callable[[Tree, dict[str, Any]], NDArray[np.int64]] | None = None
 
     def defaults(self) -> dict[str, Any]:
         return {p.name: p.default for p in self.params}
@@ -109,6 +110,7 @@ class Graph:
     """What every method labels: the quadtree, the cell graph and its links."""
 
     grid: OccupancyGrid
+    free: NDArray[np.bool_]
     qt: Quadtree
     adj: sp.csr_array
     i: NDArray[np.int64]
@@ -128,9 +130,35 @@ def _label_mi(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | No
     t1 = time.perf_counter()
     tree = chowliu.spanning_forest(g.i, g.j, w, len(g.qt.leaves))
     t2 = time.perf_counter()
-    labels = chowliu.cut(tree, p["threshold"])
+    labels = _cut_mi(tree, p)
     g.timings.update(mi=t1 - t0, tree=t2 - t1, cut=time.perf_counter() - t2)
     return labels, tree
+
+
+def _cut_mi(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
+    return chowliu.cut(tree, p["threshold"])
+
+
+def _label_clearance(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
+    t0 = time.perf_counter()
+    dist = clearance.clearance(g.free, g.grid.resolution)
+    w = clearance.bottlenecks(g.qt, dist, g.i, g.j)
+    peak = clearance.peaks(g.qt, dist)
+    if p["mi_weight"] > 0:
+        w = w + p["mi_weight"] * mi.mutual_information(g.adj, g.i, g.j)
+    t1 = time.perf_counter()
+    forest = chowliu.spanning_forest(g.i, g.j, w, len(g.qt.leaves))
+    tree = Tree(forest.edges, forest.weights, forest.n_nodes, node_weights=peak)
+    t2 = time.perf_counter()
+    labels = _cut_clearance(tree, p)
+    g.timings.update(mi=t1 - t0, tree=t2 - t1, cut=time.perf_counter() - t2)
+    return labels, tree
+
+
+def _cut_clearance(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
+    assert tree.node_weights is not None
+    return clearance.persistence_cut(tree, tree.node_weights, threshold=p["threshold"],
+                                     door_max_m=p["door_max_m"])
 
 
 def _label_spectral(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
@@ -146,21 +174,34 @@ def _label_spectral(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tre
     return chowliu.canonical_labels(lab.astype(np.int64)), None
 
 
-_COMMON = (
-    Param("min_cell_m", float, 0.4, "side of the finest quadtree cell; converted to the largest power-of-two "
-          "number of map cells not above it (about half a door width works best)", "m", 0.0, 1e6),
-    Param("max_depth", int, None, "maximum quadtree depth (root = 0); overrides min_cell_m", None, 1, 24,
-          nullable=True),
-    Param("mixed", str, "strict", "rule for a mixed cell at the maximum depth: strict = only all-free cells "
-          "count, majority = more than half free counts", choices=quadtree.MIXED_RULES),
-    Param("min_region_m2", float, 4.0, "regions smaller than this merge into the neighbour with the longest "
-          "shared boundary (noise removal)", "m^2", 0.0, 1e9),
-)
+def _common(*, min_cell_m: float, clutter_m2: float) -> tuple[Param, ...]:
+    return (
+        Param("min_cell_m", float, min_cell_m, "side of the finest quadtree cell; converted to the largest "
+              "power-of-two number of map cells not above it", "m", 0.0, 1e6),
+        Param("max_depth", int, None, "maximum quadtree depth (root = 0); overrides min_cell_m", None, 1, 24,
+              nullable=True),
+        Param("mixed", str, "strict", "rule for a mixed cell at the maximum depth: strict = only all-free "
+              "cells count, majority = more than half free counts", choices=quadtree.MIXED_RULES),
+        Param("min_region_m2", float, 4.0, "regions smaller than this merge into the neighbour with the "
+              "longest shared boundary (noise removal)", "m^2", 0.0, 1e9),
+        Param("clutter_m2", float, clutter_m2, "obstacles smaller than this that do not touch the map border "
+              "(furniture, clutter, noise specks) count as free space and belong to the region around "
+              "them; 0 keeps every obstacle as a hole", "m^2", 0.0, 1e6),
+    )
+
+
 _MI = (
     Param("threshold", float, 2.0, "Chow-Liu tree edges with MI below this are cut", "bits", -64.0, 64.0),
     Param("support", str, "neighbours", "who supports a pair in P(N|x,y)", choices=mi.SUPPORT_RULES),
     Param("empty", str, "zero_entropy", "value of a pair with no common neighbour", choices=mi.EMPTY_RULES),
     Param("symmetry", str, "mean", "symmetrisation of I(x,y) and I(y,x)", choices=mi.SYMMETRY_RULES),
+)
+_CLEARANCE = (
+    Param("threshold", float, 0.7, "door ratio: a passage is cut when its clearance is below threshold times "
+          "the peak clearance of the smaller side", None, 0.01, 1.0),
+    Param("door_max_m", float, 1.8, "passages wider than this are never cut", "m", 0.0, 1e3),
+    Param("mi_weight", float, 0.0, "weight of the MI (bits) added to the clearance (m) of each link",
+          "m/bit", 0.0, 10.0),
 )
 _SPECTRAL = (
     Param("k", int, 8, "number of clusters (rooms)", None, 1, 100000),
@@ -169,12 +210,19 @@ _SPECTRAL = (
 )
 
 METHODS: dict[str, Method] = {
+    "mi_clearance": Method(
+        "mi_clearance", "the default: quadtree cell graph whose links carry the free-space clearance at their "
+        "common edge (fused with MI), Chow-Liu tree, cut at passages narrow relative to both sides; small "
+        "clutter absorbed", _common(min_cell_m=0.2, clutter_m2=0.5) + _CLEARANCE, _label_clearance,
+        _cut_clearance),
     "mi": Method("mi", "the paper's method: MI graph over quadtree cells, Chow-Liu tree cut at a threshold "
-                 "(Liu, Colas & Siegwart 2011, Alg. 2)", _COMMON + _MI, _label_mi),
+                 "(Liu, Colas & Siegwart 2011, Alg. 2)", _common(min_cell_m=0.4, clutter_m2=0.0) + _MI,
+                 _label_mi, _cut_mi),
     "spectral": Method("spectral", "spectral clustering of the cell graph into k clusters (the paper's "
-                       "baseline, Alg. 1)", _COMMON + _SPECTRAL, _label_spectral),
+                       "baseline, Alg. 1)", _common(min_cell_m=0.4, clutter_m2=0.0) + _SPECTRAL,
+                       _label_spectral),
 }
-DEFAULT_METHOD = "mi"
+DEFAULT_METHOD = "mi_clearance"
 
 
 def get_method(name: str) -> Method:
@@ -188,13 +236,14 @@ def get_method(name: str) -> Method:
 def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | None = None) -> Graph:
     """Quadtree (Sec. II) and cell graph (eq. 1) of a grid, with stage timings."""
     t0 = time.perf_counter()
+    free = clearance.absorb_clutter(grid.free, grid.resolution, p["clutter_m2"])
     finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
-    qt = quadtree.decompose(grid.free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"],
+    qt = quadtree.decompose(free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"],
                             max_leaves=max_leaves)
     t1 = time.perf_counter()
     adj = common_edges(qt, grid.resolution)
     i, j = edge_list(adj)
-    return Graph(grid, qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1})
+    return Graph(grid, free, qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1})
 
 
 def _finish(
@@ -205,7 +254,7 @@ def _finish(
     labels = chowliu.merge_small_regions(labels, area, g.adj, p["min_region_m2"])
     t1 = time.perf_counter()
     raster = paint_leaves(g.qt, labels, g.grid.shape)
-    raster = fill_free(raster, g.grid.free, max_steps=4 * g.qt.finest)
+    raster = fill_free(raster, g.free, max_steps=4 * g.qt.finest)
     g.timings.update(merge=t1 - t0, raster=time.perf_counter() - t1)
     params = dict(p)
     params["finest_cells"] = g.qt.finest
@@ -237,9 +286,9 @@ def segment(
 
     Examples
     --------
-    Two 2 m x 2 m rooms joined by a door:
+    Two 3 m x 3 m rooms joined by a 0.9 m door in a 0.2 m wall:
 
-    >>> free = np.zeros((40, 90), bool); free[:, :40] = True; free[:, 50:] = True; free[15:25, 40:50] = True
+    >>> free = np.zeros((60, 124), bool); free[:, :60] = True; free[:, 64:] = True; free[20:38, 60:64] = True
     >>> g = OccupancyGrid(np.where(free, 0, 100).astype(np.int8), 0.05)
     >>> segment(g).n_regions
     2
@@ -252,19 +301,24 @@ def segment(
 
 
 def resegment(seg: Segmentation, *, threshold: float, region: int | None = None) -> Segmentation:
-    """Re-cut a tree-based segmentation at another threshold without rebuilding the graph.
+    """Re-cut a tree-based segmentation at another threshold without recomputing the tree.
 
-    With ``region`` given, only that region is split further (the paper's Fig. 7b).
+    With ``region`` given, only that region is split further (the paper's Fig. 7b):
+    the other regions keep their cells, and the region's cells take the labels of
+    the new cut.
     """
-    if seg.tree is None:
-        raise ParameterError(f"method {seg.method!r} has no tree to re-cut; re-run segment() instead")
     m = get_method(seg.method)
+    if seg.tree is None or m.recut is None:
+        raise ParameterError(f"method {seg.method!r} has no tree to re-cut; run segment() again instead")
     p = {k: v for k, v in seg.params.items() if k in {q.name for q in m.params}}
-    p["threshold"] = Param("threshold", float, 0.0, "").check(threshold)
-    g = build_graph(seg.grid, p)
-    if region is None:
-        labels = chowliu.cut(seg.tree, threshold)
-    else:
-        labels = chowliu.recut_region(seg.tree, seg.leaf_labels, region, threshold)
+    p["threshold"] = next(q for q in m.params if q.name == "threshold").check(threshold)
+    labels = m.recut(seg.tree, p)
+    if region is not None:
+        if not isinstance(region, int) or not 0 <= region < seg.n_regions:
+            raise ParameterError(f"region {region!r} does not exist; regions are 0..{seg.n_regions - 1}")
+        old = seg.leaf_labels
+        inside = old == region
+        labels = chowliu.canonical_labels(np.where(inside, seg.n_regions + labels, old))
         p["min_region_m2"] = 0.0
+    g = build_graph(seg.grid, p)
     return _finish(g, m, p, labels, seg.tree)

@@ -103,6 +103,16 @@ def recut_region(
     return _components(tree.n_nodes, a[keep], b[keep])
 
 
+def _drop_isolated(labels: NDArray[np.int64], small: NDArray[np.bool_]) -> NDArray[np.int64]:
+    if not small.any():
+        return labels
+    keep = ~small[labels]
+    out = np.full(labels.shape, -1, np.int64)
+    if keep.any():
+        out[keep] = canonical_labels(labels[keep])
+    return out
+
+
 def merge_small_regions(
     labels: NDArray[np.int64],
     area: NDArray[np.float64],
@@ -121,9 +131,10 @@ def merge_small_regions(
         Common-edge lengths between nodes (m).
     min_area : float
         Regions below this area (m^2) are merged; a small region with no neighbour
-        (an isolated component) stays.
+        (an isolated speck of free space) is noise and gets the label -1.
 
     Smallest regions go first; the loop ends when no small region has a neighbour.
+    Returned labels are ``0..R-1``, or -1 for dropped nodes.
     """
     labels = canonical_labels(np.asarray(labels, np.int64))
     if min_area <= 0:
@@ -136,14 +147,15 @@ def merge_small_regions(
         la, lb = labels[na], labels[nb]
         cross = la != lb
         if not cross.any():
-            return labels
+            return _drop_isolated(labels, reg_area < min_area)
         ra, rb, lw = la[cross], lb[cross], length[cross]
         shared = sp.coo_array((np.concatenate([lw, lw]), (np.concatenate([ra, rb]), np.concatenate([rb, ra]))),
                               shape=(r, r)).tocsr()
         shared.sum_duplicates()
-        small = np.nonzero((reg_area < min_area) & (np.diff(shared.indptr) > 0))[0]
+        has_nbr = np.diff(shared.indptr) > 0
+        small = np.nonzero((reg_area < min_area) & has_nbr)[0]
         if len(small) == 0:
-            return labels
+            return _drop_isolated(labels, reg_area < min_area)
         # merge only the smallest region of each neighbourhood per round, so that two
         # small neighbours do not both move away from each other
         small = small[np.argsort(reg_area[small], kind="stable")]

@@ -36,13 +36,15 @@ class Tree:
     """A maximum-weight spanning forest of the cell graph (the Chow-Liu tree, Alg. 2).
 
     ``edges`` is ``(m, 2)`` leaf indices with ``edges[:, 0] < edges[:, 1]``, sorted by
-    decreasing ``weights`` (bits for MI), ties by edge indices; ``m = n - c`` for n
-    leaves in c connected components.
+    decreasing ``weights`` (bits for MI, metres for clearance), ties by edge indices;
+    ``m = n - c`` for n leaves in c connected components. ``node_weights`` holds a
+    per-node value the cut needs (the peak clearance for ``mi_clearance``), or None.
     """
 
     edges: NDArray[np.int64]
     weights: NDArray[np.float64]
     n_nodes: int
+    node_weights: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,7 +59,8 @@ class Segmentation:
         The free quadtree leaves (graph nodes).
     leaf_labels : ndarray of int64, shape (n_leaves,)
         Region index ``0..R-1`` of each leaf, numbered in a deterministic order
-        (by the lowest (row, col) leaf of each region).
+        (by the lowest (row, col) leaf of each region); -1 for a leaf dropped as
+        noise (part of an isolated speck of free space smaller than ``min_region_m2``).
     label_raster : ndarray of int32, shape (height, width)
         ``index + 1`` per grid cell, ``NO_REGION = 0`` where no region is; row 0 is the
         bottom. Covers the free leaves and the free cells of mixed finest cells

@@ -1,0 +1,160 @@
+"""Free-space clearance fused into the cell graph: the ``mi_clearance`` method's extra information.
+
+The paper proposes fusing further information into the MI graph. Doorways are
+narrow: the clearance (distance to the nearest obstacle, metres) along the common
+edge of two cells is small at a door and large inside a room. Here
+
+* ``bottleneck(x, y)`` is the largest clearance on the common edge of x and y
+  (the widest point a path from x to y can cross, half the passage width);
+* ``peak(x)`` is the largest clearance inside cell x.
+
+The Chow-Liu tree is the maximum spanning tree of ``bottleneck + mi_weight * I(x, y)``
+(MI breaks ties among links of equal clearance). The cut (:func:`persistence_cut`)
+then walks the tree edges from the widest down, as a watershed floods a distance
+map, and keeps a passage as a door (cuts it) when it is narrower than
+``door_max_m / 2`` *and* narrower than ``threshold`` times the peak clearance of
+the smaller side, so a narrowing counts only relative to the rooms it joins.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from .chowliu import canonical_labels
+from .errors import ParameterError
+from .quadtree import Quadtree
+from .result import Tree
+
+__all__ = ["clearance", "bottlenecks", "peaks", "persistence_cut", "absorb_clutter"]
+
+
+def clearance(free: NDArray[np.bool_], resolution: float) -> NDArray[np.float32]:
+    """Euclidean distance (metres) from every free cell to the nearest non-free cell."""
+    return cv2.distanceTransform(free.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * np.float32(
+        resolution
+    )
+
+
+def _cropped(qt: Quadtree, d: NDArray[np.float32]) -> tuple[NDArray[np.int64], NDArray[np.float32]]:
+    """The leaf-id raster cut to the grid's extent, and the clearance padded to match."""
+    s = qt.finest
+    h, w = -(-d.shape[0] // s), -(-d.shape[1] // s)
+    out = np.zeros((h * s, w * s), np.float32)
+    out[: d.shape[0], : d.shape[1]] = d
+    return qt.leaf_ids[:h, :w], out
+
+
+def bottlenecks(
+    qt: Quadtree, dist: NDArray[np.float32], i: NDArray[np.int64], j: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Largest clearance across the common edge of every link ``(i[e], j[e])``, metres.
+
+    A crossing between two grid cells on either side of the edge has the clearance
+    of the lower of the two; the link's bottleneck is the best crossing.
+    """
+    s = qt.finest
+    ids, d = _cropped(qt, dist)
+    h, w = ids.shape
+    n = len(qt.leaves)
+    across_cols = np.minimum(d[:, s - 1 :: s][:, :-1], d[:, s::s]).reshape(h, s, w - 1).max(axis=1)
+    across_rows = np.minimum(d[s - 1 :: s, :][:-1, :], d[s::s, :]).reshape(h - 1, w, s).max(axis=2)
+    keys, vals = [], []
+    for a, b, v in ((ids[:, :-1], ids[:, 1:], across_cols), (ids[:-1, :], ids[1:, :], across_rows)):
+        k = (a >= 0) & (b >= 0) & (a != b)
+        lo, hi = np.minimum(a[k], b[k]), np.maximum(a[k], b[k])
+        keys.append(lo * n + hi)
+        vals.append(v[k])
+    key = np.concatenate(keys)
+    val = np.concatenate(vals).astype(np.float64)
+    order = np.lexsort((-val, key))
+    key, val = key[order], val[order]
+    first = np.r_[True, key[1:] != key[:-1]] if len(key) else np.zeros(0, bool)
+    key, val = key[first], val[first]
+    pos = np.searchsorted(key, i * n + j)
+    return val[pos] if len(key) else np.zeros(len(i))
+
+
+def peaks(qt: Quadtree, dist: NDArray[np.float32]) -> NDArray[np.float64]:
+    """Largest clearance inside every leaf, metres."""
+    s = qt.finest
+    ids, d = _cropped(qt, dist)
+    h, w = ids.shape
+    block = d.reshape(h, s, w, s).max(axis=(1, 3))
+    out = np.zeros(len(qt.leaves), np.float64)
+    inside = ids >= 0
+    np.maximum.at(out, ids[inside], block[inside].astype(np.float64))
+    return out
+
+
+def persistence_cut(tree: Tree, peak: NDArray[np.float64], *, threshold: float, door_max_m: float) -> NDArray[np.int64]:
+    """Regions of a clearance tree: cut the passages that are doors relative to both sides.
+
+    Parameters
+    ----------
+    tree : Tree
+        Maximum spanning forest whose weights are bottleneck clearances (m), sorted
+        from the widest down.
+    peak : ndarray of float64, shape (n,)
+        Peak clearance per node (m).
+    threshold : float, keyword-only
+        Ratio in (0, 1]: a passage is a door when its bottleneck is below
+        ``threshold * min(peak of either side)``.
+    door_max_m : float, keyword-only
+        Passages wider than this (metres, twice the bottleneck) are never doors.
+
+    Examples
+    --------
+    Two rooms of peak clearance 1 m joined by a 0.6 m wide door (bottleneck 0.3 m):
+
+    >>> t = Tree(np.array([[0, 1], [1, 2]]), np.array([0.9, 0.3]), 3)
+    >>> persistence_cut(t, np.array([1.0, 1.0, 1.0]), threshold=0.7, door_max_m=1.8).tolist()
+    [0, 0, 1]
+    """
+    if not 0.0 < threshold <= 1.0:
+        raise ParameterError(f"threshold must be a clearance ratio in (0, 1], got {threshold!r}")
+    n = tree.n_nodes
+    parent = list(range(n))
+    top = peak.astype(np.float64).tolist()
+    half = door_max_m / 2.0
+    keep = np.zeros(len(tree.weights), bool)
+
+    def find(x: int) -> int:
+        root = x
+        while parent[root] != root:
+            root = parent[root]
+        while parent[x] != root:
+            parent[x], x = root, parent[x]
+        return root
+
+    for e, ((a, b), w) in enumerate(zip(tree.edges.tolist(), tree.weights.tolist(), strict=True)):
+        ra, rb = find(a), find(b)
+        if w < half and w < threshold * min(top[ra], top[rb]):
+            continue
+        parent[rb] = ra
+        top[ra] = max(top[ra], top[rb])
+        keep[e] = True
+    e = tree.edges[keep]
+    g = sp.coo_array((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
+    _, lab = sp.csgraph.connected_components(g, directed=False)
+    return canonical_labels(lab.astype(np.int64))
+
+
+def absorb_clutter(free: NDArray[np.bool_], resolution: float, max_area_m2: float) -> NDArray[np.bool_]:
+    """Free mask with small obstacles (furniture, clutter, noise specks) counted as free.
+
+    An obstacle is an 8-connected component of non-free cells; it is absorbed when
+    its area is below ``max_area_m2`` and it does not touch the map border (the
+    outside of a building is never clutter). Walls are large connected components
+    and stay.
+    """
+    if max_area_m2 <= 0:
+        return free
+    n, lab, stats, _ = cv2.connectedComponentsWithStats((~free).astype(np.uint8), connectivity=8)
+    x, y, w, h, area = (stats[:, k] for k in range(5))
+    small = area * resolution * resolution < max_area_m2
+    small &= ~((x == 0) | (y == 0) | (x + w == free.shape[1]) | (y + h == free.shape[0]))
+    small[0] = False  # label 0 is the free space itself
+    return free | small[lab]

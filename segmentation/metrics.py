@@ -1,0 +1,109 @@
+"""The room-segmentation metric of Bormann et al. (ICRA 2016), and a stability measure.
+
+* A ground-truth room is an 8-connected component of the ground-truth free pixels;
+  rooms of ``min_pixels`` (100) or fewer are dropped.
+* A predicted segment is the set of pixels carrying one non-zero label; segments of
+  ``min_pixels`` or fewer are dropped.
+* precision = mean over segments of (largest overlap with a room / segment size);
+  recall = mean over rooms of (largest overlap with a segment / room size).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+__all__ = ["Score", "gt_rooms", "score", "changed_fraction"]
+
+
+@dataclass(frozen=True)
+class Score:
+    """Recall and precision in percent, with the counts they were averaged over."""
+
+    recall: float
+    precision: float
+    n_rooms: int
+    n_segments: int
+
+
+def gt_rooms(gt_free: NDArray[np.bool_], *, min_pixels: int = 100) -> NDArray[np.int32]:
+    """Room labels (1..N, 0 elsewhere): 8-connected components larger than ``min_pixels``."""
+    n, lab = cv2.connectedComponents(gt_free.astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    sizes = np.bincount(lab.ravel(), minlength=n)
+    keep = sizes > min_pixels
+    keep[0] = False
+    remap = np.zeros(n, np.int32)
+    remap[keep] = np.arange(1, int(keep.sum()) + 1)
+    return remap[lab]
+
+
+def _overlaps(a: NDArray[np.integer], b: NDArray[np.integer]) -> sp.csr_array:
+    a = a.ravel().astype(np.int64)
+    b = b.ravel().astype(np.int64)
+    both = (a > 0) & (b > 0)
+    return sp.coo_array((np.ones(int(both.sum())), (a[both], b[both])),
+                        shape=(int(a.max()) + 1, int(b.max()) + 1)).tocsr()
+
+
+def _dropped(labels: NDArray[np.integer], min_pixels: int) -> NDArray[np.int64]:
+    lab = labels.astype(np.int64)
+    sizes = np.bincount(lab.ravel())
+    small = sizes <= min_pixels
+    small[0] = True
+    return np.where(small[lab], 0, lab)
+
+
+def score(rooms: NDArray[np.integer], labels: NDArray[np.integer], *, min_pixels: int = 100) -> Score:
+    """Bormann et al. 2016 recall and precision (%) of a label image against room labels.
+
+    Both arrays have the same shape and orientation; 0 means no room / no segment.
+
+    Examples
+    --------
+    >>> rooms = np.zeros((20, 40), int); rooms[:, :20] = 1; rooms[:, 20:] = 2
+    >>> one = np.ones((20, 40), int)
+    >>> s = score(rooms, one, min_pixels=0)
+    >>> round(s.recall, 1), round(s.precision, 1)
+    (100.0, 50.0)
+    """
+    rooms = _dropped(rooms, min_pixels)
+    segs = _dropped(labels, min_pixels)
+    ov = _overlaps(segs, rooms)
+    seg_size = np.bincount(segs.ravel())
+    room_size = np.bincount(rooms.ravel())
+    seg_ids = np.nonzero(seg_size[1:])[0] + 1
+    room_ids = np.nonzero(room_size[1:])[0] + 1
+    best_for_seg = ov.max(axis=1).toarray().ravel() if ov.nnz else np.zeros(ov.shape[0])
+    best_for_room = ov.max(axis=0).toarray().ravel() if ov.nnz else np.zeros(ov.shape[1])
+    precision = float(np.mean(best_for_seg[seg_ids] / seg_size[seg_ids])) if len(seg_ids) else 0.0
+    recall = float(np.mean(best_for_room[room_ids] / room_size[room_ids])) if len(room_ids) else 0.0
+    return Score(100.0 * recall, 100.0 * precision, len(room_ids), len(seg_ids))
+
+
+def changed_fraction(a: NDArray[np.integer], b: NDArray[np.integer]) -> float:
+    """Fraction of the pixels labelled in both that change region under the best one-to-one match.
+
+    Regions of ``a`` are matched to regions of ``b`` greedily by largest overlap;
+    pixels outside their matched region count as changed.
+    """
+    both = (a > 0) & (b > 0)
+    total = int(both.sum())
+    if total == 0:
+        return 0.0
+    ov = _overlaps(np.where(both, a, 0), np.where(both, b, 0)).tocoo()
+    order = np.argsort(-ov.data, kind="stable")
+    used_a: set[int] = set()
+    used_b: set[int] = set()
+    kept = 0.0
+    for k in order:
+        ra, rb = int(ov.row[k]), int(ov.col[k])
+        if ra in used_a or rb in used_b:
+            continue
+        used_a.add(ra)
+        used_b.add(rb)
+        kept += ov.data[k]
+    return 1.0 - kept / total

@@ -1,0 +1,153 @@
+"""The room-segmentation benchmark (Bormann et al. 2016) and the speed benchmark, as commands.
+
+A dataset folder is laid out like ipa_room_segmentation's test maps: ``NAME.png``
+(the plain map), ``NAME_furnitures.png`` (furnished) and ``NAME_gt_segmentation.png``
+(ground truth: the map with doorways closed by dark lines). Pixels brighter than 250
+are free, everything else is not (the dataset's own rule, not map_server's); 0.05 m
+per pixel; image row 0 at the top.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from segmentation import OccupancyGrid, segment
+from segmentation.grid import FREE, OCCUPIED, image_rows
+from segmentation.io import decode_image
+from segmentation.metrics import gt_rooms, score
+
+__all__ = ["BenchmarkMap", "MapResult", "find_maps", "load_benchmark_image", "evaluate_map", "evaluate"]
+
+RESOLUTION = 0.05
+FREE_ABOVE = 250  # dataset rule: gray > 250 is free
+
+
+@dataclass(frozen=True)
+class BenchmarkMap:
+    name: str
+    variant: str  # "plain" or "furnished"
+    path: Path
+    gt_path: Path
+
+
+@dataclass
+class MapResult:
+    name: str
+    variant: str
+    recall: float
+    precision: float
+    raster_recall: float
+    raster_precision: float
+    n_rooms: int
+    n_segments: int
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def find_maps(folder: str | Path, variants: Iterable[str] = ("plain", "furnished")) -> list[BenchmarkMap]:
+    """The benchmark maps of a folder, sorted by name, plain before furnished."""
+    folder = Path(folder)
+    out = []
+    for gt in sorted(folder.glob("*_gt_segmentation.png")):
+        name = gt.name[: -len("_gt_segmentation.png")]
+        for variant, suffix in (("plain", ""), ("furnished", "_furnitures")):
+            path = folder / f"{name}{suffix}.png"
+            if variant in variants and path.exists():
+                out.append(BenchmarkMap(name, variant, path, gt))
+    return sorted(out, key=lambda m: (m.variant != "plain", m.name))
+
+
+def _bright(path: Path) -> NDArray[np.bool_]:
+    channels, has_alpha = decode_image(path.read_bytes())
+    colour = channels[:, :, :-1] if has_alpha else channels
+    return np.asarray(colour.mean(axis=2) * 255.0 > FREE_ABOVE)
+
+
+def load_benchmark_image(path: str | Path) -> OccupancyGrid:
+    """A benchmark PNG as an OccupancyGrid (free above 250, occupied otherwise)."""
+    free = _bright(Path(path))
+    cells = np.where(free, FREE, OCCUPIED).astype(np.int8)
+    return OccupancyGrid(image_rows(cells), RESOLUTION, (0.0, 0.0, 0.0))
+
+
+def ground_truth(path: str | Path) -> NDArray[np.int32]:
+    """Room labels of a ground-truth image, image row order (row 0 at the top)."""
+    return gt_rooms(_bright(Path(path)))
+
+
+def evaluate_map(
+    m: BenchmarkMap, *, method: str, params: Mapping[str, Any], score_polygons: bool = True,
+    render_to: Path | None = None,
+) -> MapResult:
+    """Segment one benchmark map and score the GeoJSON polygons and the label raster."""
+    t0 = time.perf_counter()
+    grid = load_benchmark_image(m.path)
+    rooms = ground_truth(m.gt_path)
+    t_load = time.perf_counter() - t0
+    seg = segment(grid, method=method, **params)
+    raster_img = image_rows(seg.label_raster)
+    rs = score(rooms, raster_img)
+    timings = {"load": t_load, **seg.timings}
+    recall, precision = rs.recall, rs.precision
+    if score_polygons:
+        import polygons
+
+        t1 = time.perf_counter()
+        fc = polygons.to_feature_collection(seg)
+        t2 = time.perf_counter()
+        json.dumps(fc)
+        timings["polygons"] = t2 - t1
+        timings["geojson"] = time.perf_counter() - t2
+        poly_img = image_rows(polygons.regions_to_label_raster(fc, grid))
+        ps = score(rooms, poly_img)
+        recall, precision = ps.recall, ps.precision
+    if render_to is not None:
+        import polygons
+
+        render_to.mkdir(parents=True, exist_ok=True)
+        (render_to / f"{m.name}_{m.variant}.png").write_bytes(polygons.render_png(seg))
+    return MapResult(m.name, m.variant, recall, precision, rs.recall, rs.precision, rs.n_rooms,
+                     rs.n_segments, timings)
+
+
+def summarise(results: list[MapResult]) -> dict[str, dict[str, float]]:
+    """Mean and standard deviation of recall and precision per variant."""
+    out = {}
+    for variant in ("plain", "furnished"):
+        rs = [r for r in results if r.variant == variant]
+        if not rs:
+            continue
+        rec = [r.recall for r in rs]
+        pre = [r.precision for r in rs]
+        out[variant] = {
+            "recall_mean": statistics.fmean(rec), "recall_std": statistics.pstdev(rec),
+            "precision_mean": statistics.fmean(pre), "precision_std": statistics.pstdev(pre),
+            "n_maps": len(rs),
+        }
+    return out
+
+
+def evaluate(
+    folder: str | Path, *, method: str = "mi", params: Mapping[str, Any] | None = None,
+    variants: Iterable[str] = ("plain", "furnished"), score_polygons: bool = True,
+    render_to: Path | None = None,
+) -> tuple[list[MapResult], dict[str, dict[str, float]]]:
+    """Run a method over every map of a benchmark folder; per-map results and the summary."""
+    maps = find_maps(folder, variants)
+    if not maps:
+        raise FileNotFoundError(f"no benchmark maps (NAME_gt_segmentation.png) in {folder}")
+    results = [evaluate_map(m, method=method, params=params or {}, score_polygons=score_polygons,
+                            render_to=render_to) for m in maps]
+    return results, summarise(results)
+
+
+def results_json(results: list[MapResult], summary: Mapping[str, Any], **meta: Any) -> str:
+    return json.dumps({"meta": meta, "summary": summary, "maps": [asdict(r) for r in results]}, indent=2)
