@@ -1,0 +1,266 @@
+"""Carry region names over from one labelling of a map to another, by overlap.
+
+Pure functions over two label rasters of the same grid (``index + 1`` per cell,
+``NO_REGION = 0`` where no region is, the convention of ``segmentation.grid``).
+
+The rule (issue 6): each named old region's name moves to the new region that
+overlaps it most, and only if that overlap is more than half of the old region or
+more than half of the new one. When two names want the same new region, the larger
+overlap wins (ties: the lower old label) and the other name is dropped, so a region
+never gets two names. An old region whose cells are exactly those of a new region is
+*identical* to it; the service keeps such a region's id.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from segmentation import NO_REGION, ParameterError
+
+__all__ = ["Overlap", "Move", "Drop", "CarryOver", "overlaps", "carry_over", "Region", "Plan", "plan_regions"]
+
+
+@dataclass(frozen=True, eq=False)
+class Overlap:
+    """Cell counts of two labellings.
+
+    ``old_area[a]`` and ``new_area[b]`` count the cells of old label ``a`` and new
+    label ``b`` (index 0 is NO_REGION, kept so labels index directly);
+    ``table[a, b]`` counts the cells that are ``a`` in the old raster and ``b`` in the
+    new one (a sparse matrix, shape ``(n_old + 1, n_new + 1)``).
+    """
+
+    old_area: NDArray[np.int64]
+    new_area: NDArray[np.int64]
+    table: sp.csr_array
+
+    def identical(self) -> dict[int, int]:
+        """Old label -> new label for regions with exactly the same cells."""
+        coo = self.table.tocoo()
+        a, b, n = coo.row, coo.col, coo.data
+        same = (a > 0) & (b > 0) & (n == self.old_area[a]) & (n == self.new_area[b])
+        return {int(x): int(y) for x, y in zip(a[same], b[same], strict=True)}
+
+
+@dataclass(frozen=True)
+class Move:
+    """A name that goes from old label ``old`` to new label ``new``."""
+
+    old: int
+    new: int
+    cells: int
+    of_old: float  # overlap / old region's cells
+    of_new: float  # overlap / new region's cells
+
+
+@dataclass(frozen=True)
+class Drop:
+    """A name that finds no new region; ``reason`` says why, ``best`` the closest candidate."""
+
+    old: int
+    reason: str
+    best: int | None = None
+    of_old: float = 0.0
+    of_new: float = 0.0
+
+
+@dataclass(frozen=True)
+class CarryOver:
+    """Where each carried label went: ``moves`` and ``drops`` ordered by old label."""
+
+    moves: tuple[Move, ...]
+    drops: tuple[Drop, ...]
+
+    def mapping(self) -> dict[int, int]:
+        """Old label -> new label for the names that move."""
+        return {m.old: m.new for m in self.moves}
+
+
+def overlaps(old: NDArray[np.integer], new: NDArray[np.integer]) -> Overlap:
+    """Count the cells shared by every pair of old and new labels.
+
+    Parameters
+    ----------
+    old, new : ndarray of int, shape (H, W)
+        Label rasters of the same grid (``index + 1``, 0 = no region).
+
+    Examples
+    --------
+    >>> o = overlaps(np.array([[1, 1, 2, 2]]), np.array([[1, 1, 1, 2]]))
+    >>> o.table.toarray().tolist()
+    [[0, 0, 0], [0, 2, 0], [0, 1, 1]]
+    """
+    old = np.asarray(old)
+    new = np.asarray(new)
+    if old.shape != new.shape:
+        raise ParameterError(f"label rasters differ in shape: {old.shape} vs {new.shape}")
+    if old.size and (old.min() < 0 or new.min() < 0):
+        raise ParameterError("label rasters must hold labels >= 0 (0 = no region)")
+    a = old.ravel().astype(np.int64)
+    b = new.ravel().astype(np.int64)
+    n_old = int(a.max()) + 1 if a.size else 1
+    n_new = int(b.max()) + 1 if b.size else 1
+    # sparse summing of (a, b) pairs: no dense n_old x n_new table for maps of thousands of regions
+    table = sp.coo_array((np.ones(a.size, np.int64), (a, b)), shape=(n_old, n_new)).tocsr()
+    table.sum_duplicates()
+    return Overlap(np.bincount(a, minlength=n_old), np.bincount(b, minlength=n_new), table)
+
+
+def carry_over(
+    old: NDArray[np.integer],
+    new: NDArray[np.integer],
+    labels: Iterable[int],
+    *,
+    overlap: Overlap | None = None,
+) -> CarryOver:
+    """Decide where the names of the old ``labels`` go in the new labelling.
+
+    Parameters
+    ----------
+    old, new : ndarray of int, shape (H, W)
+        Label rasters (``index + 1``, 0 = no region) of the same grid.
+    labels : iterable of int
+        The old raster labels that carry a name (others neither move nor compete).
+    overlap : Overlap, optional, keyword-only
+        ``overlaps(old, new)``, when the caller has it already.
+
+    Returns
+    -------
+    CarryOver
+        One :class:`Move` or :class:`Drop` per label in ``labels``.
+
+    Examples
+    --------
+    Old regions 1 and 2 merge into new region 1; the larger overlap keeps its name:
+
+    >>> old = np.array([[1, 1, 1, 2, 2]]); new = np.array([[1, 1, 1, 1, 1]])
+    >>> c = carry_over(old, new, [1, 2])
+    >>> [(m.old, m.new) for m in c.moves], [(d.old, d.reason) for d in c.drops]
+    ([(1, 1)], [(2, 'conflict: new region 1 took the name of old region 1')])
+    """
+    o = overlap if overlap is not None else overlaps(old, new)
+    wanted: dict[int, Move] = {}
+    drops: list[Drop] = []
+    for a in sorted({int(x) for x in labels}):
+        if a == NO_REGION or a >= len(o.old_area) or o.old_area[a] == 0:
+            drops.append(Drop(a, "the old region has no cells"))
+            continue
+        lo, hi = o.table.indptr[a], o.table.indptr[a + 1]
+        cols, counts = o.table.indices[lo:hi], o.table.data[lo:hi]
+        inside = (cols != NO_REGION) & (counts > 0)
+        if not inside.any():
+            drops.append(Drop(a, "no new region overlaps it"))
+            continue
+        cols, counts = cols[inside], counts[inside]
+        k = np.lexsort((cols, -counts))[0]  # most cells, then the lowest new label
+        b, n = int(cols[k]), int(counts[k])
+        of_old, of_new = n / float(o.old_area[a]), n / float(o.new_area[b])
+        if of_old > 0.5 or of_new > 0.5:
+            wanted[a] = Move(a, b, n, of_old, of_new)
+        else:
+            drops.append(Drop(a, "no new region overlaps more than half of it or is more than half "
+                              "covered by it", b, of_old, of_new))
+    winner: dict[int, Move] = {}
+    for m in sorted(wanted.values(), key=lambda m: (-m.cells, m.old)):
+        if m.new in winner:
+            drops.append(Drop(m.old, f"conflict: new region {m.new} took the name of old region "
+                              f"{winner[m.new].old}", m.new, m.of_old, m.of_new))
+        else:
+            winner[m.new] = m
+    return CarryOver(tuple(sorted(winner.values(), key=lambda m: m.old)),
+                     tuple(sorted(drops, key=lambda d: d.old)))
+
+
+@dataclass(frozen=True)
+class Region:
+    """A stored region: its stable id, its raster label in one labelling, and what a person said it is."""
+
+    region_id: int
+    label: int
+    name: str | None = None
+    category: str | None = None
+
+    @property
+    def named(self) -> bool:
+        return self.name is not None or self.category is not None
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The regions of a new labelling and what happened to each old name.
+
+    ``kept``: the region is unchanged (same cells, same id); ``moved``: the name went to
+    another region (pairs of old and new :class:`Region` with the :class:`Move`);
+    ``dropped``: no region took it.
+    """
+
+    regions: tuple[Region, ...]
+    next_region_id: int
+    kept: tuple[Region, ...]
+    moved: tuple[tuple[Region, Region, Move], ...]
+    dropped: tuple[tuple[Region, Drop], ...]
+
+
+def plan_regions(
+    old_regions: Iterable[Region],
+    old: NDArray[np.integer],
+    new: NDArray[np.integer],
+    *,
+    next_region_id: int,
+) -> Plan:
+    """Ids and names for the regions of a new labelling.
+
+    A new region with exactly the cells of an old one keeps that region's id; every
+    other new region gets a fresh id from ``next_region_id`` on, in label order.
+    Names and categories follow :func:`carry_over`.
+
+    Parameters
+    ----------
+    old_regions : iterable of Region
+        The regions of the old labelling (labels of ``old``).
+    old, new : ndarray of int, shape (H, W)
+        The old and the new label raster.
+    next_region_id : int, keyword-only
+        The first unused region id of the map.
+
+    Examples
+    --------
+    Region 7 ("hall") splits in two; region 8 stays as it was:
+
+    >>> old = np.array([[1, 1, 1, 2]]); new = np.array([[1, 1, 2, 3]])
+    >>> p = plan_regions([Region(7, 1, "hall"), Region(8, 2)], old, new, next_region_id=9)
+    >>> [(r.region_id, r.label, r.name) for r in p.regions]
+    [(9, 1, 'hall'), (10, 2, None), (8, 3, None)]
+    """
+    by_label = {r.label: r for r in old_regions}
+    o = overlaps(old, new)
+    same = o.identical()
+    carried = carry_over(old, new, [r.label for r in by_label.values() if r.named], overlap=o)
+    into = {m.new: m for m in carried.moves}
+    kept_ids = {b: by_label[a].region_id for a, b in same.items() if a in by_label}
+    regions = []
+    nxt = next_region_id
+    for b in range(1, len(o.new_area)):
+        if o.new_area[b] == 0:
+            continue
+        if b in kept_ids:
+            rid = kept_ids[b]
+        else:
+            rid, nxt = nxt, nxt + 1
+        src = by_label[into[b].old] if b in into else None
+        regions.append(Region(rid, b, src.name if src else None, src.category if src else None))
+    new_by_label = {r.label: r for r in regions}
+    kept, moved = [], []
+    for m in carried.moves:
+        before, after = by_label[m.old], new_by_label[m.new]
+        if same.get(m.old) == m.new:
+            kept.append(before)
+        else:
+            moved.append((before, after, m))
+    dropped = [(by_label[d.old], d) for d in carried.drops]
+    return Plan(tuple(regions), nxt, tuple(kept), tuple(moved), tuple(dropped))

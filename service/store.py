@@ -1,0 +1,519 @@
+"""Stored maps, their segmentations and region names, through SQLAlchemy 2 (SQLite or PostgreSQL).
+
+One schema, the same code for both databases:
+
+* ``maps``: the occupancy grid (zlib-compressed int8 cells, shape, resolution,
+  origin), a name, an optional robot/fleet id, the ``version`` that is the ETag of
+  everything a client may change (bumped by every write), the current segmentation
+  ``revision`` and the next unused region id.
+* ``segmentations``: one row per revision (``upload``, ``resegment``, ``merge``,
+  ``split``), never changed once written: method, parameters and an ``npz`` blob with
+  everything needed to re-cut or edit without recomputing (quadtree leaves, leaf
+  labels, label raster, Chow-Liu tree).
+* ``regions``: per revision, each region's stable id, its raster label, and the name
+  and category a person gave it.
+
+Writes are compare-and-swap on ``maps.version`` (``UPDATE ... WHERE version = :seen``),
+so two writers of the same map never silently overwrite each other, across threads,
+processes and database servers. SQLite runs in WAL mode with ``synchronous=FULL``
+(an acknowledged write survives a crash of the process and of the machine) and takes
+its write lock at ``BEGIN IMMEDIATE``, so concurrent writers queue on the busy
+timeout instead of failing on a lock upgrade.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import threading
+import zlib
+from collections import OrderedDict
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from sqlalchemy import (
+    JSON,
+    DateTime,
+    Float,
+    ForeignKey,
+    Integer,
+    LargeBinary,
+    String,
+    UniqueConstraint,
+    create_engine,
+    delete,
+    event,
+    func,
+    select,
+    update,
+)
+from sqlalchemy.engine import Engine, make_url
+from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column
+from sqlalchemy.pool import StaticPool
+
+from segmentation import Leaves, OccupancyGrid, RegionMapError, Segmentation, Tree
+
+from .carryover import Region
+
+__all__ = [
+    "DEFAULT_DATABASE_URL",
+    "CATEGORIES",
+    "StoreError",
+    "MapNotStoredError",
+    "RegionNotStoredError",
+    "VersionMismatchError",
+    "MapInfo",
+    "RegionInfo",
+    "Labelling",
+    "Store",
+    "encode_segmentation",
+    "decode_segmentation",
+]
+
+DEFAULT_DATABASE_URL = "sqlite:///regionmap.db"
+# The vocabulary of region categories (documented in the README and the OpenAPI schema).
+CATEGORIES = ("room", "corridor", "doorway", "hall", "kitchen", "office", "storage", "stairs", "elevator",
+              "bathroom", "other")
+_SQLITE_BUSY_MS = 30_000
+_CACHE_SIZE = 8
+
+
+class StoreError(RegionMapError):
+    """Base class of the store's errors."""
+
+
+class MapNotStoredError(StoreError, LookupError):
+    """No map with that id (never stored, or deleted)."""
+
+
+class RegionNotStoredError(StoreError, LookupError):
+    """The map's current segmentation has no region with that id."""
+
+
+class VersionMismatchError(StoreError, RuntimeError):
+    """The map changed since the version the client saw (``If-Match``); the message has both."""
+
+    def __init__(self, map_id: int, expected: int, current: int) -> None:
+        super().__init__(f"map {map_id} is at version {current}, not {expected}: it changed since you read "
+                         "it; fetch it again and retry")
+        self.current = current
+
+
+class _Base(DeclarativeBase):
+    pass
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+def _utc(t: datetime) -> datetime:
+    """SQLite hands back naive datetimes; every stored time is UTC."""
+    return t if t.tzinfo is not None else t.replace(tzinfo=UTC)
+
+
+class _Map(_Base):
+    __tablename__ = "maps"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    name: Mapped[str] = mapped_column(String(200))
+    robot_id: Mapped[str | None] = mapped_column(String(200), index=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    version: Mapped[int] = mapped_column(Integer)
+    revision: Mapped[int] = mapped_column(Integer)
+    next_region_id: Mapped[int] = mapped_column(Integer)
+    width: Mapped[int] = mapped_column(Integer)
+    height: Mapped[int] = mapped_column(Integer)
+    resolution: Mapped[float] = mapped_column(Float)
+    origin_x: Mapped[float] = mapped_column(Float)
+    origin_y: Mapped[float] = mapped_column(Float)
+    origin_yaw: Mapped[float] = mapped_column(Float)
+    source: Mapped[str] = mapped_column(String(40))
+    cells: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+
+
+class _Segmentation(_Base):
+    __tablename__ = "segmentations"
+    __table_args__ = (UniqueConstraint("map_id", "revision"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    map_id: Mapped[int] = mapped_column(ForeignKey("maps.id", ondelete="CASCADE"), index=True)
+    revision: Mapped[int] = mapped_column(Integer)
+    reason: Mapped[str] = mapped_column(String(20))
+    method: Mapped[str] = mapped_column(String(40))
+    params: Mapped[dict[str, Any]] = mapped_column(JSON)
+    n_regions: Mapped[int] = mapped_column(Integer)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    data: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+
+
+class _Region(_Base):
+    __tablename__ = "regions"
+    __table_args__ = (UniqueConstraint("segmentation_id", "region_id"), UniqueConstraint("segmentation_id", "label"))
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    segmentation_id: Mapped[int] = mapped_column(ForeignKey("segmentations.id", ondelete="CASCADE"), index=True)
+    region_id: Mapped[int] = mapped_column(Integer)
+    label: Mapped[int] = mapped_column(Integer)
+    name: Mapped[str | None] = mapped_column(String(200))
+    category: Mapped[str | None] = mapped_column(String(40))
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
+@dataclass(frozen=True)
+class MapInfo:
+    """A stored map's metadata (no grid, no segmentation)."""
+
+    id: int
+    name: str
+    robot_id: str | None
+    created_at: datetime
+    updated_at: datetime
+    version: int
+    revision: int
+    width: int
+    height: int
+    resolution: float
+    origin: tuple[float, float, float]
+    source: str
+    method: str
+    params: dict[str, Any]
+    n_regions: int
+    n_named: int
+
+    @property
+    def etag(self) -> str:
+        return f'"{self.version}"'
+
+
+@dataclass(frozen=True)
+class RegionInfo:
+    """A region of the current segmentation, with what a person said it is."""
+
+    region_id: int
+    label: int
+    name: str | None
+    category: str | None
+    updated_at: datetime
+
+    def as_region(self) -> Region:
+        return Region(self.region_id, self.label, self.name, self.category)
+
+
+@dataclass(frozen=True, eq=False)
+class Labelling:
+    """A map's current state: its metadata, its segmentation and its regions (by label)."""
+
+    map: MapInfo
+    segmentation: Segmentation
+    regions: tuple[RegionInfo, ...]
+
+    def region(self, region_id: int) -> RegionInfo:
+        for r in self.regions:
+            if r.region_id == region_id:
+                return r
+        ids = sorted(r.region_id for r in self.regions)
+        raise RegionNotStoredError(f"map {self.map.id} has no region {region_id}; its regions are {ids}")
+
+
+def encode_segmentation(seg: Segmentation) -> bytes:
+    """The arrays of a segmentation as compressed ``npz`` bytes (the grid is stored with the map)."""
+    raster = seg.label_raster
+    small = raster.max(initial=0) < 2**16
+    arrays: dict[str, Any] = {
+        "leaves": np.stack([seg.leaves.row, seg.leaves.col, seg.leaves.size]).astype(np.int64),
+        "leaf_labels": seg.leaf_labels.astype(np.int64),
+        "label_raster": raster.astype(np.uint16 if small else np.int32),
+    }
+    if seg.tree is not None:
+        for f in dataclasses.fields(Tree):
+            value = getattr(seg.tree, f.name)
+            if value is not None:
+                arrays[f"tree_{f.name}"] = np.asarray(value)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, allow_pickle=False, **arrays)
+    return buf.getvalue()
+
+
+def decode_segmentation(data: bytes, grid: OccupancyGrid, *, method: str, params: dict[str, Any]) -> Segmentation:
+    """The :class:`Segmentation` that :func:`encode_segmentation` stored."""
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        leaves = z["leaves"]
+        labels = z["leaf_labels"].astype(np.int64)
+        tree = None
+        if "tree_edges" in z.files:
+            kw: dict[str, Any] = {f.name: z[f"tree_{f.name}"] for f in dataclasses.fields(Tree)
+                                  if f"tree_{f.name}" in z.files}
+            kw["n_nodes"] = int(kw["n_nodes"])
+            tree = Tree(**kw)
+        raster = z["label_raster"].astype(np.int32)
+    return Segmentation(grid=grid, leaves=Leaves(leaves[0], leaves[1], leaves[2]), leaf_labels=labels,
+                        label_raster=raster, n_regions=int(labels.max()) + 1 if len(labels) else 0, tree=tree,
+                        method=method, params=dict(params))
+
+
+def _encode_grid(grid: OccupancyGrid) -> bytes:
+    return zlib.compress(grid.cells.tobytes(), 6)
+
+
+def _decode_grid(row: _Map) -> OccupancyGrid:
+    cells = np.frombuffer(zlib.decompress(row.cells), dtype=np.int8).reshape(row.height, row.width)
+    return OccupancyGrid(cells, row.resolution, (row.origin_x, row.origin_y, row.origin_yaw))
+
+
+def _sqlite_setup(engine: Engine) -> None:
+    @event.listens_for(engine, "connect")
+    def _connect(dbapi_connection: Any, _record: Any) -> None:
+        dbapi_connection.isolation_level = None  # we send BEGIN ourselves, below
+        cur = dbapi_connection.cursor()
+        for pragma in ("journal_mode=WAL", "synchronous=FULL", "foreign_keys=ON", f"busy_timeout={_SQLITE_BUSY_MS}"):
+            cur.execute(f"PRAGMA {pragma}")
+        cur.close()
+
+    @event.listens_for(engine, "begin")
+    def _begin(conn: Any) -> None:
+        # a deferred BEGIN that later writes can fail at once with "database is locked"
+        # (no busy wait on a lock upgrade); writers take the lock up front instead
+        conn.exec_driver_sql("BEGIN IMMEDIATE" if conn.get_execution_options().get("write") else "BEGIN")
+
+
+def make_engine(url: str) -> Engine:
+    """An engine for ``url``; SQLite gets WAL, full sync, foreign keys and immediate write transactions."""
+    u = make_url(url)
+    if u.get_backend_name() != "sqlite":
+        return create_engine(url, pool_pre_ping=True)
+    memory = u.database in (None, "", ":memory:")
+    if not memory and u.database is not None:
+        Path(u.database).expanduser().parent.mkdir(parents=True, exist_ok=True)
+    kwargs: dict[str, Any] = {"connect_args": {"check_same_thread": False}}
+    if memory:
+        kwargs["poolclass"] = StaticPool  # one shared in-memory database
+    engine = create_engine(url, **kwargs)
+    _sqlite_setup(engine)
+    return engine
+
+
+def _map_info(row: _Map, seg: _Segmentation, n_named: int) -> MapInfo:
+    return MapInfo(id=row.id, name=row.name, robot_id=row.robot_id, created_at=_utc(row.created_at),
+                   updated_at=_utc(row.updated_at), version=row.version, revision=row.revision, width=row.width,
+                   height=row.height, resolution=row.resolution,
+                   origin=(row.origin_x, row.origin_y, row.origin_yaw), source=row.source, method=seg.method,
+                   params=dict(seg.params), n_regions=seg.n_regions, n_named=n_named)
+
+
+def _region_info(r: _Region) -> RegionInfo:
+    return RegionInfo(r.region_id, r.label, r.name, r.category, _utc(r.updated_at))
+
+
+class Store:
+    """The repository: every read and write of maps, segmentations and names.
+
+    Parameters
+    ----------
+    url : str
+        SQLAlchemy URL (``sqlite:///path.db``, ``postgresql+psycopg://user@host/db``).
+        The tables are created when missing.
+    """
+
+    def __init__(self, url: str = DEFAULT_DATABASE_URL) -> None:
+        self.url = url
+        self.engine = make_engine(url)
+        self._writer = self.engine.execution_options(write=True)
+        _Base.metadata.create_all(self.engine)
+        self._cache: OrderedDict[int, Segmentation] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def close(self) -> None:
+        self.engine.dispose()
+
+    @contextmanager
+    def _read(self) -> Iterator[Session]:
+        with Session(self.engine, expire_on_commit=False) as s, s.begin():
+            yield s
+
+    @contextmanager
+    def _write(self) -> Iterator[Session]:
+        with Session(self._writer, expire_on_commit=False) as s, s.begin():
+            yield s
+
+    # ---- reads
+
+    def _map_row(self, s: Session, map_id: int) -> _Map:
+        row = s.get(_Map, map_id)
+        if row is None:
+            raise MapNotStoredError(f"no map with id {map_id}")
+        return row
+
+    def _seg_row(self, s: Session, row: _Map) -> _Segmentation:
+        seg = s.scalars(select(_Segmentation).where(_Segmentation.map_id == row.id,
+                                                    _Segmentation.revision == row.revision)).one()
+        return seg
+
+    def _n_named(self, s: Session, seg_id: int) -> int:
+        q = select(func.count()).where(_Region.segmentation_id == seg_id,
+                                       (_Region.name.is_not(None)) | (_Region.category.is_not(None)))
+        return int(s.scalar(q) or 0)
+
+    def get_map(self, map_id: int) -> MapInfo:
+        """Metadata of one map."""
+        with self._read() as s:
+            row = self._map_row(s, map_id)
+            seg = self._seg_row(s, row)
+            return _map_info(row, seg, self._n_named(s, seg.id))
+
+    def list_maps(self, *, robot_id: str | None = None, limit: int = 100, offset: int = 0) -> list[MapInfo]:
+        """Maps by id, optionally of one robot/fleet."""
+        with self._read() as s:
+            q = (select(_Map, _Segmentation).join(_Segmentation, (_Segmentation.map_id == _Map.id)
+                                                  & (_Segmentation.revision == _Map.revision)))
+            if robot_id is not None:
+                q = q.where(_Map.robot_id == robot_id)
+            rows = s.execute(q.order_by(_Map.id).limit(limit).offset(offset)).all()
+            named = (select(_Region.segmentation_id, func.count())
+                     .where(_Region.segmentation_id.in_([seg.id for _, seg in rows]),
+                            (_Region.name.is_not(None)) | (_Region.category.is_not(None)))
+                     .group_by(_Region.segmentation_id))
+            counts = {sid: n for sid, n in s.execute(named).all()} if rows else {}
+            return [_map_info(m, seg, int(counts.get(seg.id, 0))) for m, seg in rows]
+
+    def labelling(self, map_id: int) -> Labelling:
+        """A map's metadata, current segmentation and regions, read in one transaction."""
+        with self._read() as s:
+            row = self._map_row(s, map_id)
+            seg_row = self._seg_row(s, row)
+            regions = s.scalars(select(_Region).where(_Region.segmentation_id == seg_row.id)
+                                .order_by(_Region.label)).all()
+            info = _map_info(row, seg_row, sum(1 for r in regions if r.name is not None or r.category is not None))
+            seg = self._segmentation(s, row, seg_row)
+            return Labelling(info, seg, tuple(_region_info(r) for r in regions))
+
+    def _segmentation(self, s: Session, row: _Map, seg_row: _Segmentation) -> Segmentation:
+        # segmentation rows never change, so a decoded one stays valid for as long as it is kept
+        with self._lock:
+            hit = self._cache.get(seg_row.id)
+            if hit is not None:
+                self._cache.move_to_end(seg_row.id)
+                return hit
+        grid = _decode_grid(row)
+        seg = decode_segmentation(seg_row.data, grid, method=seg_row.method, params=seg_row.params)
+        self._remember(seg_row.id, seg)
+        return seg
+
+    def _remember(self, seg_id: int, seg: Segmentation) -> None:
+        with self._lock:
+            self._cache[seg_id] = seg
+            self._cache.move_to_end(seg_id)
+            while len(self._cache) > _CACHE_SIZE:
+                self._cache.popitem(last=False)
+
+    # ---- writes
+
+    def create_map(self, *, name: str, robot_id: str | None, segmentation: Segmentation, source: str) -> MapInfo:
+        """Store a new map with its first segmentation; every region unnamed, ids 1..R."""
+        seg, grid, now = segmentation, segmentation.grid, _now()
+        with self._write() as s:
+            row = _Map(name=name, robot_id=robot_id, created_at=now, updated_at=now, version=1, revision=1,
+                       next_region_id=seg.n_regions + 1, width=grid.width, height=grid.height,
+                       resolution=grid.resolution, origin_x=grid.origin[0], origin_y=grid.origin[1],
+                       origin_yaw=grid.origin[2], source=source, cells=_encode_grid(grid))
+            s.add(row)
+            s.flush()
+            regions = [Region(label, label) for label in range(1, seg.n_regions + 1)]
+            seg_row = self._add_segmentation(s, row.id, 1, "upload", seg, regions, now)
+            info = _map_info(row, seg_row, 0)
+        self._remember(seg_row.id, dataclasses.replace(seg, timings={}))
+        return info
+
+    def _add_segmentation(self, s: Session, map_id: int, revision: int, reason: str, seg: Segmentation,
+                          regions: Sequence[Region], now: datetime) -> _Segmentation:
+        seg_row = _Segmentation(map_id=map_id, revision=revision, reason=reason, method=seg.method,
+                                params=_jsonable(seg.params), n_regions=seg.n_regions, created_at=now,
+                                data=encode_segmentation(seg))
+        s.add(seg_row)
+        s.flush()
+        s.add_all(_Region(segmentation_id=seg_row.id, region_id=r.region_id, label=r.label, name=r.name,
+                          category=r.category, updated_at=now) for r in regions)
+        return seg_row
+
+    def _bump(self, s: Session, map_id: int, expected: int | None, **values: Any) -> int:
+        """Compare-and-swap the map's version; the new version."""
+        row = self._map_row(s, map_id)
+        seen = row.version if expected is None else expected
+        done = s.execute(update(_Map).where(_Map.id == map_id, _Map.version == seen)
+                         .values(version=seen + 1, updated_at=_now(), **values)
+                         .execution_options(synchronize_session=False))
+        if done.rowcount != 1:  # type: ignore[attr-defined]
+            current = s.scalar(select(_Map.version).where(_Map.id == map_id))
+            if current is None:
+                raise MapNotStoredError(f"no map with id {map_id}")
+            raise VersionMismatchError(map_id, seen, int(current))
+        return seen + 1
+
+    def set_region(self, map_id: int, region_id: int, *, expected_version: int | None,
+                   changes: dict[str, str | None]) -> tuple[RegionInfo, int]:
+        """Set a region's ``name`` and/or ``category`` (None clears); the region and the map's new version.
+
+        ``expected_version`` None writes whatever the current version is.
+        """
+        unknown = sorted(set(changes) - {"name", "category"})
+        if unknown:
+            raise ValueError(f"unknown region field(s) {unknown}")
+        with self._write() as s:
+            row = self._map_row(s, map_id)
+            if expected_version is not None and row.version != expected_version:
+                raise VersionMismatchError(map_id, expected_version, row.version)
+            seg_row = self._seg_row(s, row)
+            region = s.scalars(select(_Region).where(_Region.segmentation_id == seg_row.id,
+                                                     _Region.region_id == region_id)).one_or_none()
+            if region is None:
+                ids = s.scalars(select(_Region.region_id).where(_Region.segmentation_id == seg_row.id)
+                                .order_by(_Region.region_id)).all()
+                raise RegionNotStoredError(f"map {map_id} has no region {region_id}; its regions are {list(ids)}")
+            version = self._bump(s, map_id, row.version)
+            for key, value in changes.items():
+                setattr(region, key, value)
+            region.updated_at = _now()
+            s.flush()
+            return _region_info(region), version
+
+    def replace_segmentation(self, map_id: int, *, expected_version: int, reason: str, segmentation: Segmentation,
+                             regions: Sequence[Region], next_region_id: int) -> MapInfo:
+        """Make ``segmentation`` the map's current one, with its ``regions``, if the map is still at
+        ``expected_version`` (the version the new labelling was computed from)."""
+        now = _now()
+        with self._write() as s:
+            row = self._map_row(s, map_id)
+            if row.version != expected_version:
+                raise VersionMismatchError(map_id, expected_version, row.version)
+            revision = row.revision + 1
+            self._bump(s, map_id, expected_version, revision=revision, next_region_id=next_region_id)
+            seg_row = self._add_segmentation(s, map_id, revision, reason, segmentation, regions, now)
+            s.refresh(row)
+            info = _map_info(row, seg_row, sum(1 for r in regions if r.named))
+        self._remember(seg_row.id, dataclasses.replace(segmentation, timings={}))
+        return info
+
+    def delete_map(self, map_id: int, *, expected_version: int | None = None) -> None:
+        """Delete a map with every segmentation and name it has."""
+        with self._write() as s:
+            row = self._map_row(s, map_id)
+            if expected_version is not None and row.version != expected_version:
+                raise VersionMismatchError(map_id, expected_version, row.version)
+            seg_ids = select(_Segmentation.id).where(_Segmentation.map_id == map_id)
+            # explicit, child tables first: does not depend on the database enforcing ON DELETE CASCADE
+            s.execute(delete(_Region).where(_Region.segmentation_id.in_(seg_ids)))
+            s.execute(delete(_Segmentation).where(_Segmentation.map_id == map_id))
+            s.execute(delete(_Map).where(_Map.id == map_id))
+
+
+def _jsonable(params: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        out[k] = v.item() if isinstance(v, np.generic) else v
+    return out

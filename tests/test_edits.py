@@ -1,0 +1,105 @@
+"""A person's corrections (service/edits.py): merge and split on small built maps, with their invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from segmentation import METHODS, OccupancyGrid, ParameterError, Segmentation, segment
+from service.edits import merge_regions, split_region
+
+
+def _rooms(n: int) -> OccupancyGrid:
+    """``n`` 3 m x 3 m rooms in a row, 0.2 m walls, a 0.9 m door in each wall (5 cm cells)."""
+    free = np.zeros((60, 64 * n - 4), bool)
+    for k in range(n):
+        free[:, 64 * k : 64 * k + 60] = True
+        if k:
+            free[20:38, 64 * k - 4 : 64 * k] = True
+    return OccupancyGrid(np.where(free, 0, 100).astype(np.int8), 0.05)
+
+
+def _consistent(seg: Segmentation) -> None:
+    """Leaf labels and the raster agree; labels are canonical 0..R-1."""
+    lv = seg.leaves
+    for k in range(len(lv)):
+        r, c, s = int(lv.row[k]), int(lv.col[k]), int(lv.size[k])
+        assert (seg.label_raster[r : r + s, c : c + s] == seg.leaf_labels[k] + 1).all()
+    assert sorted(set(seg.leaf_labels.tolist())) == list(range(seg.n_regions))
+    first = [int(np.argmax(seg.leaf_labels == i)) for i in range(seg.n_regions)]
+    assert first == sorted(first)
+
+
+@pytest.fixture(params=[m for m, spec in METHODS.items() if spec.recut is not None])
+def three(request) -> Segmentation:
+    seg = segment(_rooms(3), method=request.param)
+    assert seg.n_regions == 3
+    return seg
+
+
+def test_merge_two_of_three(three: Segmentation) -> None:
+    m = merge_regions(three, [2, 1])
+    assert m.n_regions == 2
+    _consistent(m)
+    # the merged region is exactly the union; the other is unchanged
+    assert ((m.label_raster == 2) == ((three.label_raster == 2) | (three.label_raster == 3))).all()
+    assert ((m.label_raster == 1) == (three.label_raster == 1)).all()
+
+
+def test_merge_regions_that_do_not_touch(three: Segmentation) -> None:
+    m = merge_regions(three, [0, 2])
+    assert m.n_regions == 2
+    _consistent(m)
+    assert ((m.label_raster > 0) == (three.label_raster > 0)).all()
+
+
+@pytest.mark.parametrize(
+    ("indices", "match"),
+    [
+        ([1], "at least two distinct"),  # one region is no merge
+        ([1, 1], "at least two distinct"),  # nor is the same one twice
+        ([0, 3], "does not exist"),  # past the end
+        ([-1, 0], "does not exist"),
+    ],
+)
+def test_merge_errors(three: Segmentation, indices, match) -> None:
+    with pytest.raises(ParameterError, match=match):
+        merge_regions(three, indices)
+
+
+def test_split_undoes_a_merge_at_the_door(three: Segmentation) -> None:
+    merged = merge_regions(three, [0, 1])
+    back = split_region(merged, 0)
+    assert back.n_regions == 3
+    _consistent(back)
+    # the cut lies at the door; which side gets the door cells is the tree's choice
+    for label in (1, 2, 3):
+        both = np.count_nonzero((back.label_raster == label) & (three.label_raster == label))
+        assert both > 0.9 * np.count_nonzero(three.label_raster == label)
+
+
+def test_split_of_a_room_without_a_narrowing_is_refused(three: Segmentation) -> None:
+    with pytest.raises(ParameterError, match="no link in its tree"):
+        split_region(three, 0)
+
+
+def test_split_leaves_other_regions_alone() -> None:
+    seg = segment(_rooms(4))
+    merged = merge_regions(seg, [1, 2])
+    out = split_region(merged, 1)
+    assert out.n_regions == 4
+    for label in (1, 4):
+        assert ((out.label_raster == label) == (seg.label_raster == label)).all()
+    assert ((out.label_raster > 0) == (seg.label_raster > 0)).all()
+
+
+def test_split_needs_a_tree() -> None:
+    seg = segment(_rooms(2), method="spectral", k=1)
+    with pytest.raises(ParameterError, match="no tree"):
+        split_region(seg, 0)
+
+
+def test_edits_are_reproducible(three: Segmentation) -> None:
+    a = split_region(merge_regions(three, [1, 2]), 1)
+    b = split_region(merge_regions(three, [1, 2]), 1)
+    assert (a.label_raster == b.label_raster).all() and (a.leaf_labels == b.leaf_labels).all()
