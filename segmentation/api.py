@@ -184,6 +184,8 @@ def _common(*, min_cell_m: float, clutter_m2: float) -> tuple[Param, ...]:
               "cells count, majority = more than half free counts", choices=quadtree.MIXED_RULES),
         Param("min_region_m2", float, 4.0, "regions smaller than this merge into the neighbour with the "
               "longest shared boundary (noise removal)", "m^2", 0.0, 1e9),
+        Param("min_island_m2", float, 1.0, "free areas with no connection to any other region and smaller "
+              "than this are noise and dropped", "m^2", 0.0, 1e9),
         Param("clutter_m2", float, clutter_m2, "obstacles smaller than this that do not touch the map border "
               "(furniture, clutter, noise specks) count as free space and belong to the region around "
               "them; 0 keeps every obstacle as a hole", "m^2", 0.0, 1e6),
@@ -251,7 +253,7 @@ def _finish(
 ) -> Segmentation:
     t0 = time.perf_counter()
     area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
-    labels = chowliu.merge_small_regions(labels, area, g.adj, p["min_region_m2"])
+    labels = chowliu.merge_small_regions(labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"])
     t1 = time.perf_counter()
     raster = paint_leaves(g.qt, labels, g.grid.shape)
     raster = fill_free(raster, g.free, max_steps=4 * g.qt.finest)

@@ -118,6 +118,8 @@ def merge_small_regions(
     area: NDArray[np.float64],
     adj: sp.csr_array,
     min_area: float,
+    *,
+    min_island: float = 0.0,
 ) -> NDArray[np.int64]:
     """Merge every region smaller than ``min_area`` into the neighbour it shares the longest boundary with.
 
@@ -130,15 +132,15 @@ def merge_small_regions(
     adj : scipy.sparse.csr_array, shape (n, n)
         Common-edge lengths between nodes (m).
     min_area : float
-        Regions below this area (m^2) are merged; a small region with no neighbour
-        (an isolated speck of free space) is noise and gets the label -1.
+        Regions below this area (m^2) are merged into a neighbour.
+    min_island : float, keyword-only
+        A region with no neighbour (an isolated piece of free space) below this
+        area (m^2) is noise and gets the label -1; larger ones stay, however small.
 
     Smallest regions go first; the loop ends when no small region has a neighbour.
     Returned labels are ``0..R-1``, or -1 for dropped nodes.
     """
     labels = canonical_labels(np.asarray(labels, np.int64))
-    if min_area <= 0:
-        return labels
     coo = sp.triu(adj, k=1, format="coo")
     na, nb, length = coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data
     while True:
@@ -147,7 +149,7 @@ def merge_small_regions(
         la, lb = labels[na], labels[nb]
         cross = la != lb
         if not cross.any():
-            return _drop_isolated(labels, reg_area < min_area)
+            return _drop_isolated(labels, reg_area < min_island)
         ra, rb, lw = la[cross], lb[cross], length[cross]
         shared = sp.coo_array((np.concatenate([lw, lw]), (np.concatenate([ra, rb]), np.concatenate([rb, ra]))),
                               shape=(r, r)).tocsr()
@@ -155,7 +157,7 @@ def merge_small_regions(
         has_nbr = np.diff(shared.indptr) > 0
         small = np.nonzero((reg_area < min_area) & has_nbr)[0]
         if len(small) == 0:
-            return _drop_isolated(labels, reg_area < min_area)
+            return _drop_isolated(labels, reg_area < min_island)
         # merge only the smallest region of each neighbourhood per round, so that two
         # small neighbours do not both move away from each other
         small = small[np.argsort(reg_area[small], kind="stable")]

@@ -1,0 +1,168 @@
+"""One contract suite for every method, plus the sample maps' doors."""
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from segmentation import (
+    METHODS,
+    OccupancyGrid,
+    ParameterError,
+    UnknownMethodError,
+    load_map,
+    resegment,
+    segment,
+)
+from segmentation.cellgraph import common_edges
+from segmentation.grid import image_rows
+from segmentation.metrics import score
+from segmentation.quadtree import decompose
+
+SAMPLES = Path(__file__).resolve().parent.parent / "sample_maps"
+
+
+def two_rooms() -> OccupancyGrid:
+    """Two 4 m x 3 m rooms, a 0.2 m wall with a 0.9 m door, at 5 cm."""
+    free = np.zeros((64, 168), bool)
+    free[2:62, 2:82] = True
+    free[2:62, 86:166] = True
+    free[25:43, 82:86] = True
+    return OccupancyGrid(np.where(free, 0, 100).astype(np.int8), 0.05, (0.0, 0.0, 0.0))
+
+
+def method_kwargs(name):
+    return {"k": 2} if name == "spectral" else {}
+
+
+@pytest.fixture(params=sorted(METHODS))
+def method(request):
+    return request.param
+
+
+class TestContract:
+    """Every registered method faces the same tests."""
+
+    def test_two_rooms_are_two_regions(self, method):
+        seg = segment(two_rooms(), method=method, **method_kwargs(method))
+        assert seg.n_regions == 2
+        free = two_rooms().free
+        left = np.bincount(seg.label_raster[:, :82][free[:, :82]])
+        right = np.bincount(seg.label_raster[:, 86:][free[:, 86:]])
+        # each room is (almost all) one region, and they differ; the MI cut may sit a
+        # few cells away from the door
+        assert left.max() >= 0.95 * left.sum() and right.max() >= 0.95 * right.sum()
+        assert left.argmax() != right.argmax()
+
+    def test_labels_are_canonical_and_regions_connected(self, method):
+        grid = load_map(SAMPLES / "floorplan.yaml")
+        seg = segment(grid, method=method, **method_kwargs(method))
+        lab = seg.leaf_labels
+        kept = lab[lab >= 0]
+        assert set(kept.tolist()) == set(range(seg.n_regions))
+        firsts = [int(np.nonzero(lab == r)[0][0]) for r in range(seg.n_regions)]
+        assert firsts == sorted(firsts)  # numbered by their first leaf
+        qt = decompose(grid.free, finest=seg.params["finest_cells"])  # same leaves for clutter 0
+        if seg.params["clutter_m2"] == 0:
+            adj = common_edges(qt, grid.resolution)
+            for r in range(seg.n_regions):
+                idx = np.nonzero(lab == r)[0]
+                n, _ = sp.csgraph.connected_components(adj[idx][:, idx], directed=False)
+                assert n == 1
+
+    def test_raster_agrees_with_leaves(self, method):
+        grid = two_rooms()
+        seg = segment(grid, method=method, **method_kwargs(method))
+        L = seg.leaves
+        for k in range(len(L)):
+            r, c, s = int(L.row[k]), int(L.col[k]), int(L.size[k])
+            assert (seg.label_raster[r : r + s, c : c + s] == seg.leaf_labels[k] + 1).all()
+        assert not seg.label_raster[~grid.free].any() or seg.params["clutter_m2"] > 0
+
+    def test_same_input_same_output_bit_for_bit(self, method):
+        grid = load_map(SAMPLES / "floorplan_clutter.yaml")
+        a = segment(grid, method=method, **method_kwargs(method))
+        b = segment(grid, method=method, **method_kwargs(method))
+        assert np.array_equal(a.label_raster, b.label_raster)
+        assert np.array_equal(a.leaf_labels, b.leaf_labels)
+
+    def test_unknown_parameter_is_named(self, method):
+        with pytest.raises(ParameterError, match=r"unknown parameter\(s\) \['bogus'\]"):
+            segment(two_rooms(), method=method, bogus=1)
+
+    def test_empty_map_gives_no_regions(self, method):
+        grid = OccupancyGrid(np.full((10, 10), 100, np.int8))
+        if method == "spectral":
+            with pytest.raises(ParameterError, match="larger than the number of cells"):
+                segment(grid, method=method, k=2)
+        else:
+            assert segment(grid, method=method).n_regions == 0
+
+
+def test_unknown_method_lists_known_ones():
+    with pytest.raises(UnknownMethodError, match="known methods: .*mi.*spectral"):
+        segment(two_rooms(), method="watershed")
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "match"),
+    [
+        ("min_cell_m", -1.0, "min_cell_m must be >= 0.0 m"),
+        ("threshold", float("nan"), "threshold must be finite"),
+        ("max_depth", 40, "max_depth must be <= 24"),
+        ("mixed", "any", "mixed must be one of"),
+    ],
+)
+def test_parameter_errors(name, value, match):
+    with pytest.raises(ParameterError, match=match):
+        segment(two_rooms(), **{name: value})
+
+
+def test_spectral_seed_reproducible_and_k_checked():
+    grid = load_map(SAMPLES / "floorplan.yaml")
+    a = segment(grid, method="spectral", k=9, seed=3)
+    b = segment(grid, method="spectral", k=9, seed=3)
+    assert np.array_equal(a.leaf_labels, b.leaf_labels)
+    with pytest.raises(ParameterError, match="larger than the number of cells"):
+        segment(two_rooms(), method="spectral", k=10**5)
+
+
+@pytest.mark.parametrize("method", ["mi", "mi_clearance"])
+def test_resegment_is_a_hierarchy(method):
+    grid = load_map(SAMPLES / "office_1000.yaml")
+    seg = segment(grid, method=method)
+    lo = {"mi": 0.5, "mi_clearance": 0.05}[method]
+    coarse = resegment(seg, threshold=lo)
+    assert coarse.n_regions <= seg.n_regions
+    biggest = int(np.argmax(np.bincount(seg.leaf_labels[seg.leaf_labels >= 0])))
+    hi = {"mi": 3.0, "mi_clearance": 1.0}[method]
+    split = resegment(seg, threshold=hi, region=biggest)
+    # the paper's Fig. 7b: the MI tree splits the big region further; the clearance
+    # cut may find no narrower passage inside it
+    assert split.n_regions > seg.n_regions if method == "mi" else split.n_regions >= seg.n_regions
+    others = seg.leaf_labels != biggest
+    # every other region keeps exactly its cells
+    for r in set(seg.leaf_labels[others].tolist()) - {-1}:
+        cells = seg.leaf_labels == r
+        assert len(np.unique(split.leaf_labels[cells])) == 1
+
+
+SAMPLE_BAR = [
+    # (map, min recall, min precision) for the default method; ground truth drawn by the generator
+    ("floorplan", 98.0, 98.0),
+    ("floorplan_clutter", 98.0, 94.0),
+    ("island", 98.0, 98.0),
+    ("office_1000", 98.0, 96.0),
+]
+
+
+@pytest.mark.parametrize(("name", "min_recall", "min_precision"), SAMPLE_BAR)
+def test_sample_maps_doors_cut_rooms_kept(name, min_recall, min_precision):
+    grid = load_map(SAMPLES / f"{name}.yaml")
+    gt = cv2.imread(str(SAMPLES / f"{name}_gt.png"), cv2.IMREAD_UNCHANGED)
+    seg = segment(grid)
+    s = score(gt, image_rows(seg.label_raster))
+    assert s.recall >= min_recall and s.precision >= min_precision, s
+    assert abs(s.n_segments - s.n_rooms) <= 1
