@@ -130,6 +130,8 @@ def parse_map_yaml(text: str | bytes) -> LoadParameters:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as err:
         raise MapFormatError(f"map YAML does not parse: {err}") from err
+    except RecursionError as err:
+        raise MapFormatError("map YAML is nested too deeply; a map YAML is a flat mapping") from err
     if not isinstance(doc, dict):
         raise MapFormatError(f"map YAML must be a mapping of keys {list(_YAML_KEYS)}, got {type(doc).__name__}")
     missing = [k for k in _REQUIRED_YAML_KEYS if k not in doc]
@@ -381,11 +383,13 @@ def grid_from_occupancy_json(doc: Any, *, max_pixels: int = DEFAULT_MAX_PIXELS) 
             f"len(data) = {len(data)} but info.width * info.height = {width} * {height} = {width * height}"
         )
     try:
-        arr = np.array(data, dtype=np.int64) if len(data) else np.zeros(0, np.int64)
+        arr = np.array(data) if len(data) else np.zeros(0, np.int64)
     except (TypeError, ValueError, OverflowError) as err:
-        raise MapFormatError("'data' must hold integers -1..100 only") from err
-    if arr.ndim != 1:
-        raise MapFormatError("'data' must be a flat list of integers -1..100")
+        raise MapFormatError("'data' must be a flat list of integers -1..100") from err
+    if arr.ndim != 1 or arr.dtype.kind not in "iu" or any(v is True or v is False for v in data):
+        raise MapFormatError(
+            "'data' must be a flat list of integers -1..100 (no floats, booleans, strings or nested lists)"
+        )
     if arr.size and (arr.min() < -1 or arr.max() > 100):
         raise MapFormatError(
             f"'data' values must lie in -1..100 (-1 unknown), got {int(arr.min())}..{int(arr.max())}"

@@ -85,10 +85,10 @@ def spectral_labels(
     n = adj.shape[0]
     if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
         raise ParameterError(f"k must be an integer >= 1, got {k!r}")
+    if n == 0:
+        return np.zeros(0, np.int64)  # no free cell: no region, whatever k
     if k > n:
         raise ParameterError(f"k = {k} is larger than the number of cells ({n}); use k <= {n}")
-    if n == 0:
-        return np.zeros(0, np.int64)
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(0 if rng is None else rng)
     if k == 1:
         return np.zeros(n, np.int64)

@@ -23,7 +23,7 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from polygons._trace import assemble_polygons, trace_rings
+import polygons
 from segmentation import METHODS, NO_REGION, OccupancyGrid, Param, RegionMapError, segment
 from segmentation.grid import FREE, OCCUPIED, UNKNOWN
 
@@ -98,42 +98,56 @@ def calls(draw: st.DrawFn) -> tuple[str, dict[str, Any]]:
     return name, params
 
 
-def _regions(seg: Any) -> np.ndarray:
-    """The region (Multi)Polygons of a segmentation, in grid coordinates (cells)."""
-    _, geoms, _ = assemble_polygons(trace_rings(seg.label_raster))
-    return geoms
+def _regions(seg: Any, frame: str = "map", simplify_m: float | None = None) -> np.ndarray:
+    """The region geometries of the GeoJSON the service would send, read back with shapely."""
+    fc = polygons.to_feature_collection(seg, frame=frame, simplify_m=simplify_m)
+    features = [f for f in fc["features"] if f["properties"]["kind"] == "region"]
+    geoms = [shapely.geometry.shape(f["geometry"]) for f in features]
+    return np.array(geoms, dtype=object)
 
 
-def _leaf_cover(seg: Any) -> np.ndarray:
-    """Boolean mask of the grid cells inside a free quadtree leaf."""
+def _leaf_cover(seg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Masks of the grid cells inside a free quadtree leaf, and inside one with a region."""
     cover = np.zeros(seg.grid.shape, dtype=bool)
+    kept = np.zeros(seg.grid.shape, dtype=bool)
     leaves = seg.leaves
-    for r, c, s in zip(leaves.row, leaves.col, leaves.size, strict=True):
+    for r, c, s, lab in zip(leaves.row, leaves.col, leaves.size, seg.leaf_labels, strict=True):
         cover[r : r + s, c : c + s] = True
-    return cover
+        kept[r : r + s, c : c + s] |= lab >= 0  # -1: a speck of free space dropped as noise
+    return cover, kept
 
 
 def _check_coverage(grid: OccupancyGrid, seg: Any) -> None:
     raster = seg.label_raster
     assert raster.shape == grid.shape
     labelled = raster != NO_REGION
-    in_leaf = _leaf_cover(seg)
-    assert labelled[in_leaf].all(), "a free quadtree leaf is not labelled"
+    in_leaf, in_region = _leaf_cover(seg)
+    assert labelled[in_region].all(), "a free quadtree leaf with a region is not labelled"
     # "majority" leaves may cover non-free cells, by design; nothing else may.
     assert not (labelled & ~grid.free & ~in_leaf).any(), "a region covers a cell that is not free"
     assert raster.min() >= 0 and raster.max() <= seg.n_regions
     assert seg.n_regions == (int(seg.leaf_labels.max()) + 1 if len(seg.leaf_labels) else 0)
-    geoms = _regions(seg)
-    assert len(geoms) == len(np.unique(raster[labelled]))
-    if not len(geoms):
-        assert not labelled.any()
-        return
+    cell_area = {"map": grid.resolution**2, "pixel": 1.0}
+    for frame in ("map", "pixel"):
+        geoms = _regions(seg, frame)
+        assert len(geoms) == len(np.unique(raster[labelled]))
+        if not len(geoms):
+            assert not labelled.any()
+            continue
+        _check_partition(geoms)
+        union = shapely.union_all(geoms)
+        # map-frame coordinates are rounded to >= 6 decimals; pixel-frame ones are whole numbers
+        tol = 1e-6 * union.length if frame == "map" else 1e-9
+        assert math.isclose(union.area, float(labelled.sum()) * cell_area[frame], rel_tol=1e-9, abs_tol=tol)
+
+
+def _check_partition(geoms: np.ndarray) -> None:
+    """Valid polygons with pairwise disjoint interiors."""
     assert shapely.is_valid(geoms).all(), shapely.is_valid_reason(geoms)
     areas = shapely.area(geoms)
     union = shapely.union_all(geoms)
-    # Disjoint interiors: the parts add up to the union exactly (areas are whole cells).
-    assert math.isclose(areas.sum(), union.area, abs_tol=1e-6)
-    assert math.isclose(union.area, float(labelled.sum()), abs_tol=1e-6)
+    # Disjoint interiors: the parts add up to their union.
+    assert math.isclose(areas.sum(), union.area, rel_tol=1e-9, abs_tol=1e-6 * union.length)
     tree = shapely.STRtree(geoms)
     a, b = tree.query(geoms, predicate="overlaps")
     assert not (a != b).any(), f"regions {a[a != b]} and {b[a != b]} overlap"
@@ -150,6 +164,18 @@ def test_only_documented_errors_and_valid_regions(
     except RegionMapError:
         return
     _check_coverage(grid, seg)
+
+
+@settings(max_examples=60, deadline=None, phases=_PHASES)
+@given(grid=grids(), simplify_m=st.floats(0.0, 2.0))
+def test_simplified_regions_stay_a_partition(grid: OccupancyGrid, simplify_m: float) -> None:
+    try:
+        seg = segment(grid)
+    except RegionMapError:
+        return
+    geoms = _regions(seg, "map", simplify_m * grid.resolution * 10)
+    if len(geoms):
+        _check_partition(geoms)
 
 
 @_SETTINGS
@@ -189,13 +215,6 @@ def test_same_input_same_labels(grid: OccupancyGrid, call: tuple[str, dict[str, 
     np.testing.assert_array_equal(first.label_raster, again.label_raster)
 
 
-_SPECTRAL_EMPTY = pytest.mark.xfail(
-    strict=True,
-    reason="segmentation/spectral.py checks k > n before n == 0: a map without free cells raises "
-    "'k = 8 is larger than the number of cells (0); use k <= 0' instead of giving no regions",
-)
-
-
 @pytest.mark.parametrize("method", sorted(METHODS))
 @pytest.mark.parametrize(
     "cells, n_regions",
@@ -206,13 +225,12 @@ _SPECTRAL_EMPTY = pytest.mark.xfail(
         pytest.param(np.pad(np.array([[FREE]]), 3, constant_values=OCCUPIED), 1, id="one-free-pixel"),
     ],
 )
-def test_degenerate_maps(
-    request: pytest.FixtureRequest, cells: np.ndarray, n_regions: int, method: str
-) -> None:
-    if method == "spectral" and n_regions == 0:
-        request.applymarker(_SPECTRAL_EMPTY)
+def test_degenerate_maps(cells: np.ndarray, n_regions: int, method: str) -> None:
     grid = OccupancyGrid(cells.astype(np.int8), 0.05)
-    params = {"k": 1} if method == "spectral" and n_regions else {}
-    seg = segment(grid, method=method, min_region_m2=0.0, max_depth=3, **params)
+    # every noise threshold (an area, m^2) at zero, so that one free pixel is a region
+    params: dict[str, Any] = {p.name: 0.0 for p in METHODS[method].params if p.name.endswith("_m2")}
+    if method == "spectral" and n_regions:
+        params["k"] = 1
+    seg = segment(grid, method=method, max_depth=3, **params)
     assert seg.n_regions == n_regions
     _check_coverage(grid, seg)

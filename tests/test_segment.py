@@ -94,11 +94,7 @@ class TestContract:
 
     def test_empty_map_gives_no_regions(self, method):
         grid = OccupancyGrid(np.full((10, 10), 100, np.int8))
-        if method == "spectral":
-            with pytest.raises(ParameterError, match="larger than the number of cells"):
-                segment(grid, method=method, k=2)
-        else:
-            assert segment(grid, method=method).n_regions == 0
+        assert segment(grid, method=method, **method_kwargs(method)).n_regions == 0
 
 
 def test_unknown_method_lists_known_ones():

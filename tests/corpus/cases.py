@@ -173,16 +173,10 @@ def param(name: str, why: str, params: Params, status: int = 422, type_: str | N
 
 
 BAD, PARAM, BIG = "invalid_map", "invalid_parameter", "map_too_large"
-_LIB_YAML_RECURSION = ("segmentation/io.py parse_map_yaml catches yaml.YAMLError only; a deeply nested "
-                       "document raises RecursionError (500)")
-_LIB_JSON_TYPES = ("segmentation/io.py grid_from_occupancy_json builds np.array(data, dtype=int64), which "
-                   "truncates 0.5 to 0 and takes true as 1 and '0' as 0 instead of refusing them")
 _SVC_EMPTY = ("service/inputs.py read_job sniffs the bytes before _image_source checks for an empty body, so "
               "an empty image body is 'neither a PNG nor a PGM/PPM image' instead of 'empty'")
 _SVC_PARTS = ("service/inputs.py _read_form passes max_files=2 to request.form(), so a third file part is "
               "Starlette's 400 'Too many files' before the service's own 422 listing the accepted parts")
-_LIB_SPECTRAL_EMPTY = ("segmentation/spectral.py checks k > n before n == 0: a map with no free cell "
-                       "refuses spectral with 'use k <= 0'")
 
 CASES: tuple[Case, ...] = (
     # --- PNG ------------------------------------------------------------------------------------
@@ -280,7 +274,7 @@ CASES: tuple[Case, ...] = (
          "image: !!python/object/apply:os.system ['true']\nresolution: 0.05\norigin: [0, 0, 0]\n", 422, BAD,
          "YAML"),
     yaml("yaml_deep", "a flow sequence nested 100000 deep", "image: map.pgm\norigin: " + "[" * _DEEP, 422,
-         BAD, "YAML", xfail=_LIB_YAML_RECURSION),
+         BAD, "YAML"),
     yaml("yaml_alias_bomb", "billion-laughs aliases",
          "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
              f"{k}: &{k} [{', '.join([f'*{p}'] * 9)}]\n"
@@ -361,11 +355,11 @@ CASES: tuple[Case, ...] = (
     grid_json("json_value_minus_2", "a value below -1", occupancy_json([0, -2]), 422, BAD, "-1..100"),
     grid_json("json_value_huge", "a value past int64", occupancy_json([0, 10**30]), 422, BAD, "-1..100"),
     grid_json("json_value_float", "0.5 is not an occupancy value", occupancy_json([0, 0.5]), 422, BAD,
-              "integer", xfail=_LIB_JSON_TYPES),
+              "integer"),
     grid_json("json_value_bool", "true is not an occupancy value", occupancy_json([0, True]), 422, BAD,
-              "integer", xfail=_LIB_JSON_TYPES),
+              "integer"),
     grid_json("json_value_string", "'0' is not an occupancy value", occupancy_json([0, "0"]), 422, BAD,
-              "integer", xfail=_LIB_JSON_TYPES),
+              "integer"),
     grid_json("json_data_nested", "data as rows",
               {**occupancy_json([0] * 4, width=2, height=2), "data": [[0, 0], [0, 0]]}, 422,
               BAD, "data"),
@@ -400,15 +394,14 @@ CASES: tuple[Case, ...] = (
               expect="empty"),
     grid_json("json_all_occupied", "every cell 100", occupancy_json(np.full((20, 20), 100)), 200,
               expect="empty"),
-    grid_json("json_1x1_free", "one free cell", occupancy_json(np.zeros((1, 1))), 200, expect="at_most_one"),
+    grid_json("json_1x1_free", "one free cell", occupancy_json(np.zeros((1, 1), dtype=int)), 200, expect="at_most_one"),
     grid_json("json_200mb", "200 MB of JSON, streamed: 413 from the body limit, not parsed",
               _streamed(200_000_000), 413, "body_too_large", "bytes"),
     grid_json("json_load_params", "resolution in the query with an OccupancyGrid",
               occupancy_json(_room_cells()),
               422, PARAM, "bare image", params={"resolution": "0.1"}),
     grid_json("json_spectral_all_occupied", "spectral on a map with no free cell: empty, not an error",
-              occupancy_json(np.full((20, 20), 100)), 200, expect="empty", params={"method": "spectral"},
-              xfail=_LIB_SPECTRAL_EMPTY),
+              occupancy_json(np.full((20, 20), 100)), 200, expect="empty", params={"method": "spectral"}),
     # --- content types ------------------------------------------------------------------------
     image("ctype_text", "text/plain", b"hello", 415, "unsupported_media_type", "image/png",
           ctype="text/plain"),
