@@ -50,7 +50,7 @@ def _shades(grid: OccupancyGrid) -> NDArray[np.uint8]:
     lut[: FREE_MAX + 1] = 248
     lut[FREE_MAX + 1 : 101] = np.linspace(200, 30, 100 - FREE_MAX).round().astype(np.uint8)
     cells = np.ascontiguousarray(image_rows(grid.cells)).view(np.uint8)
-    return cv2.LUT(cells, lut)
+    return np.asarray(cv2.LUT(cells, lut), dtype=np.uint8)
 
 
 def _colours(n: int, pairs: NDArray[np.int64]) -> NDArray[np.uint8]:
@@ -102,7 +102,7 @@ def _text(img: NDArray[np.uint8], text: str, centre: tuple[float, float], size: 
     roi = img[iy0:iy1, ix0:ix1].astype(np.float64)
     for alpha, value in ((ring[sl], 255.0), (mask[sl], 20.0)):
         a = alpha[..., None] / 255.0
-        roi = roi * (1 - a) + value * a
+        roi = np.asarray(roi * (1 - a) + value * a, dtype=np.float64)
     img[iy0:iy1, ix0:ix1] = np.rint(roi).astype(np.uint8)
 
 
@@ -132,19 +132,21 @@ def _fill(ids: NDArray[np.int32], grey: NDArray[np.uint8], colours: NDArray[np.u
     index = ids * 256
     index += grey
     bgra = packed.view(np.uint32).ravel()[index].view(np.uint8).reshape(*ids.shape, 4)
-    return cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR)
+    return np.asarray(cv2.cvtColor(bgra, cv2.COLOR_BGRA2BGR), dtype=np.uint8)
 
 
 def _outline(img: NDArray[np.uint8], ids: NDArray[np.int32], factor: int) -> None:
     """Darken the pixels along region boundaries (ids in image rows, img upscaled by ``factor``)."""
     if factor > 1:
-        ids = cv2.resize(ids, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST)
+        ids = np.asarray(
+            cv2.resize(ids, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST), np.int32
+        )
     edge = np.zeros(ids.shape, dtype=np.uint8)
     edge[:, 1:] |= ids[:, 1:] != ids[:, :-1]
     edge[1:, :] |= ids[1:, :] != ids[:-1, :]
     width = max(1, factor // 12)
     if width > 1:
-        edge = cv2.dilate(edge, np.ones((width, width), np.uint8))
+        edge = np.asarray(cv2.dilate(edge, np.ones((width, width), np.uint8)), dtype=np.uint8)
     img[edge.astype(bool)] = _OUTLINE_BGR
 
 
@@ -203,8 +205,10 @@ def render_png(
     ids = lut.astype(np.int32)[image_rows(raster)]
     img = _fill(ids, _shades(grid), colours)
     if factor > 1:
-        img = cv2.resize(img, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST)
-    size = float(np.clip(max(img.shape[:2]) / 750.0, 0.6, 3.0))
+        img = np.asarray(
+            cv2.resize(img, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST), np.uint8
+        )
+    size = float(np.clip(max(img.shape[:2]) / 750.0, 0.3, 3.0))
     _outline(img, ids, factor)
     if show_passages:
         doors = _paths(shapely.get_parts(links.geoms))

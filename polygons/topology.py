@@ -120,6 +120,6 @@ def passages(label_raster: NDArray[np.integer], grid: OccupancyGrid, *, frame: s
         pairs=np.stack([a[first], b[first]], axis=1),
         geoms=to_frame(merged, grid, frame),
         n_edges=counts,
-        lengths_m=counts * grid.resolution,
+        lengths_m=(counts * grid.resolution).astype(np.float64),
         frame=frame,
     )

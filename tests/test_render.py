@@ -1,0 +1,148 @@
+"""render_png: decodable PNG of the expected size, flipped rows, deterministic colours."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from polygons import region_shapes, render_png
+from polygons.render import _FILL_ALPHA, PALETTE, _colours
+from segmentation.errors import ParameterError
+from segmentation.grid import OccupancyGrid
+from segmentation.result import Leaves, Segmentation
+
+
+def decode(png: bytes) -> np.ndarray:
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    img = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_UNCHANGED)
+    assert img is not None and img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
+    return img
+
+
+def two_rooms(h=40, w=60):
+    raster = np.zeros((h, w), dtype=np.int32)
+    raster[2 : h - 2, 2 : w // 2 - 1] = 1
+    raster[2 : h - 2, w // 2 : w - 2] = 2
+    raster[h // 2 : h // 2 + 3, w // 2 - 1] = 1  # door
+    cells = np.where(raster > 0, 0, 100).astype(np.int8)
+    return raster, OccupancyGrid(cells, resolution=0.05)
+
+
+def blended(colour_index: int, grey: int = 248) -> np.ndarray:
+    return np.rint(_FILL_ALPHA * PALETTE[colour_index].astype(float) + (1 - _FILL_ALPHA) * grey)
+
+
+def test_png_size_and_scale():
+    raster, grid = two_rooms(40, 60)
+    assert decode(render_png(raster, grid)).shape == (40 * 8, 60 * 8, 3)  # auto: ceil(480 / 60) = 8
+    assert decode(render_png(raster, grid, scale=1)).shape == (40, 60, 3)
+    assert decode(render_png(raster, grid, scale=3)).shape == (120, 180, 3)
+
+
+def test_tiny_map_is_upscaled_for_legible_text():
+    raster = np.ones((8, 8), dtype=np.int32)
+    grid = OccupancyGrid(np.zeros((8, 8), np.int8), resolution=0.05)
+    assert decode(render_png(raster, grid)).shape == (480, 480, 3)
+
+
+def test_large_map_is_not_upscaled():
+    raster = np.ones((500, 700), dtype=np.int32)
+    grid = OccupancyGrid(np.zeros((500, 700), np.int8), resolution=0.05)
+    assert decode(render_png(raster, grid)).shape == (500, 700, 3)
+
+
+def test_same_input_same_bytes():
+    raster, grid = two_rooms()
+    assert render_png(raster, grid, names={1: "hall"}) == render_png(raster.copy(), grid, names={1: "hall"})
+
+
+def test_region_colours_follow_the_palette_and_neighbours_differ():
+    raster, grid = two_rooms(200, 300)
+    img = decode(render_png(raster, grid, scale=1, show_labels=False, show_passages=False)).astype(int)
+    # The right room is one column wider: id 1, palette colour 0; the left room id 2, colour 1.
+    assert region_shapes(raster, grid).labels.tolist() == [2, 1]
+    left, right = img[20, 20], img[20, 250]
+    np.testing.assert_array_equal(right, blended(0))
+    np.testing.assert_array_equal(left, blended(1))
+
+
+def test_image_row_zero_is_the_top_of_the_map():
+    raster = np.zeros((200, 300), dtype=np.int32)
+    raster[150:190, 100:200] = 1  # near the top of the map (high rows)
+    cells = np.full((200, 300), 100, np.int8)
+    cells[150:190, 100:200] = 0
+    cells[0:20, 200:300] = -1  # unknown strip at the bottom right of the map
+    grid = OccupancyGrid(cells, resolution=0.05)
+    img = decode(render_png(raster, grid, scale=1, show_labels=False)).astype(int)
+    np.testing.assert_array_equal(img[199 - 160, 120], blended(0))  # grid row 160 -> image row 39
+    np.testing.assert_array_equal(img[190, 250], [160, 160, 160])  # unknown is mid grey
+    np.testing.assert_array_equal(img[100, 250], [30, 30, 30])  # occupied is dark
+    np.testing.assert_array_equal(img[199 - 20, 120], [30, 30, 30])  # grid row 20 -> image row 179
+
+
+@pytest.mark.parametrize(
+    ("n", "pairs", "expected"),
+    [
+        (3, [], [0, 1, 2]),  # no neighbours: colour (id - 1) mod 12
+        (13, [], [*range(12), 0]),  # id 13 wraps round to colour 0
+        (13, [(1, 13)], [*range(12), 1]),  # ... unless id 1 is adjacent: first free colour
+        (13, [(1, 13), (2, 13)], [*range(12), 2]),
+    ],
+)
+def test_colour_choice(n, pairs, expected):
+    colours = _colours(n, np.array(pairs, dtype=np.int64).reshape(-1, 2))
+    np.testing.assert_array_equal(colours[1:], PALETTE[expected])
+
+
+def test_passages_drawn_in_red():
+    raster, grid = two_rooms(40, 60)
+    with_doors = decode(render_png(raster, grid, show_labels=False))
+    without = decode(render_png(raster, grid, show_labels=False, show_passages=False))
+    changed = np.any(with_doors != without, axis=2)
+    assert changed.any()
+    assert np.all(with_doors[changed] == [0, 0, 230])
+
+
+def test_labels_and_scale_bar_are_drawn():
+    raster, grid = two_rooms(40, 60)
+    plain = decode(render_png(raster, grid, show_labels=False))
+    named = decode(render_png(raster, grid, names={1: "hall", 2: "lab"}))
+    ids = decode(render_png(raster, grid))
+    assert np.any(plain != named) and np.any(named != ids)
+    # The scale bar (bottom left) has dark pixels on free space.
+    assert (plain[-40:, :150].sum(axis=2) < 100).any()
+
+
+def test_accepts_a_segmentation():
+    raster, grid = two_rooms()
+    rows, cols = np.nonzero(raster)
+    seg = Segmentation(
+        grid=grid,
+        leaves=Leaves(rows.astype(np.int64), cols.astype(np.int64), np.ones(rows.size, np.int64)),
+        leaf_labels=(raster[rows, cols] - 1).astype(np.int64),
+        label_raster=raster,
+        n_regions=2,
+        tree=None,
+        method="fake",
+    )
+    assert render_png(seg) == render_png(raster, grid)
+
+
+def test_map_without_regions():
+    grid = OccupancyGrid(np.full((10, 10), 100, np.int8), resolution=0.05)
+    assert decode(render_png(np.zeros((10, 10), np.int32), grid)).shape == (480, 480, 3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"scale": 0}, "0"),  # scale below 1
+        ({"scale": 2.5}, "2.5"),  # non-integer scale
+        ({"names": {7: "x"}}, r"\[7\]"),  # unknown region id
+    ],
+)
+def test_argument_errors(kwargs, match):
+    raster, grid = two_rooms()
+    with pytest.raises(ParameterError, match=match):
+        render_png(raster, grid, **kwargs)
