@@ -107,19 +107,19 @@ def _text(img: NDArray[np.uint8], text: str, centre: tuple[float, float], size: 
 
 
 def _scale_bar(img: NDArray[np.uint8], px_per_m: float, size: float) -> None:
-    """A bar of a round length, at most a quarter of the image width, bottom left, with its label."""
+    """A bar of a round length, at most a quarter of the image width, bottom left, labelled to its right."""
     h, w = img.shape[:2]
     fits = [m for m in _BAR_LENGTHS_M if m * px_per_m <= 0.25 * w]
     length_m = fits[-1] if fits else _BAR_LENGTHS_M[0]
     length = max(1, round(length_m * px_per_m))
-    thick = max(2, round(size * 5))
-    margin = max(8, round(size * 18))
+    thick = max(2, round(size * 4))
+    margin = max(8, round(size * 16))
     x0, y = margin, h - margin
     cv2.line(img, (x0, y), (x0 + length, y), (255, 255, 255), thick + 4)
     cv2.line(img, (x0, y), (x0 + length, y), (20, 20, 20), thick)
-    label = f"{length_m:g} m"
-    (_, th), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, size, max(1, round(size * 2)))
-    _text(img, label, (x0 + length / 2, y - thick - th), size)
+    label, small = f"{length_m:g} m", 0.75 * size
+    (tw, _), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, small, max(1, round(small * 2)))
+    _text(img, label, (x0 + length + margin / 2 + tw / 2, y), small)
 
 
 def _fill(ids: NDArray[np.int32], grey: NDArray[np.uint8], colours: NDArray[np.uint8]) -> NDArray[np.uint8]:
@@ -199,6 +199,7 @@ def render_png(
     raster, grid, _ = resolve_source(source, grid)
     factor = _auto_scale(grid, scale)
     shapes = region_shapes(raster, grid, frame="pixel")
+    names = check_names(names, shapes.ids)
     links = passages(raster, grid, frame="pixel")
     lut = shapes.id_lut
     colours = _colours(len(shapes), lut[links.pairs] if len(links) else np.zeros((0, 2), np.int64))
@@ -208,17 +209,16 @@ def render_png(
         img = np.asarray(
             cv2.resize(img, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST), np.uint8
         )
-    size = float(np.clip(max(img.shape[:2]) / 750.0, 0.3, 3.0))
+    size = float(np.clip(0.35 + max(img.shape[:2]) / 1400.0, 0.4, 2.5))  # Hershey scale
     _outline(img, ids, factor)
     if show_passages:
         doors = _paths(shapely.get_parts(links.geoms))
         _polylines(img, doors, _PASSAGE_BGR, max(3, round(size * 5), factor // 3), factor)
-    names = check_names(names, shapes.ids)
+    _scale_bar(img, factor / grid.resolution, size)
     if show_labels:
         for rid, (u, v) in zip(shapes.ids.tolist(), shapes.label_points.tolist(), strict=True):
             text = names.get(rid, str(rid))
             _text(img, text, (u * factor, v * factor), size)
-    _scale_bar(img, factor / grid.resolution, size)
     ok, png = cv2.imencode(".png", img)
     if not ok:
         raise RuntimeError("cv2.imencode failed to encode the rendered image")
