@@ -7,8 +7,9 @@ The rule (issue 6): each named old region's name moves to the new region that
 overlaps it most, and only if that overlap is more than half of the old region or
 more than half of the new one. When two names want the same new region, the larger
 overlap wins (ties: the lower old label) and the other name is dropped, so a region
-never gets two names. An old region whose cells are exactly those of a new region is
-*identical* to it; the service keeps such a region's id.
+never gets two names. A new region that holds more than half of an old one's cells
+while more than half of its own cells come from it (:meth:`Overlap.mutual`) is the
+same region with a few cells moved; the service keeps such a region's id.
 """
 
 from __future__ import annotations
@@ -44,6 +45,18 @@ class Overlap:
         coo = self.table.tocoo()
         a, b, n = coo.row, coo.col, coo.data
         same = (a > 0) & (b > 0) & (n == self.old_area[a]) & (n == self.new_area[b])
+        return {int(x): int(y) for x, y in zip(a[same], b[same], strict=True)}
+
+    def mutual(self) -> dict[int, int]:
+        """Old label -> new label where each holds more than half of the other's cells.
+
+        One-to-one by construction: disjoint regions cannot both hold more than half
+        of the same region. A new region that matches an old one this way is "the same
+        region, a few cells moved" (a door's cells changing sides).
+        """
+        coo = self.table.tocoo()
+        a, b, n = coo.row, coo.col, coo.data
+        same = (a > 0) & (b > 0) & (2 * n > self.old_area[a]) & (2 * n > self.new_area[b])
         return {int(x): int(y) for x, y in zip(a[same], b[same], strict=True)}
 
 
@@ -194,8 +207,9 @@ class Region:
 class Plan:
     """The regions of a new labelling and what happened to each old name.
 
-    ``kept``: the region is unchanged (same cells, same id); ``moved``: the name went to
-    another region (pairs of old and new :class:`Region` with the :class:`Move`);
+    ``kept``: the name stays on the same region id (its cells the same or a few moved,
+    :meth:`Overlap.mutual`); ``moved``: the name went to another region (pairs of old
+    and new :class:`Region` with the :class:`Move`);
     ``dropped``: no region took it.
     """
 
@@ -215,8 +229,9 @@ def plan_regions(
 ) -> Plan:
     """Ids and names for the regions of a new labelling.
 
-    A new region with exactly the cells of an old one keeps that region's id; every
-    other new region gets a fresh id from ``next_region_id`` on, in label order.
+    A new region that mutually overlaps an old one by more than half
+    (:meth:`Overlap.mutual`) keeps that region's id; every other new region gets a
+    fresh id from ``next_region_id`` on, in label order.
     Names and categories follow :func:`carry_over`.
 
     Parameters
@@ -230,16 +245,17 @@ def plan_regions(
 
     Examples
     --------
-    Region 7 ("hall") splits in two; region 8 stays as it was:
+    Region 7 ("hall") splits in two: its larger part stays region 7 with the name,
+    the other part is new; region 8 stays as it was:
 
     >>> old = np.array([[1, 1, 1, 2]]); new = np.array([[1, 1, 2, 3]])
     >>> p = plan_regions([Region(7, 1, "hall"), Region(8, 2)], old, new, next_region_id=9)
     >>> [(r.region_id, r.label, r.name) for r in p.regions]
-    [(9, 1, 'hall'), (10, 2, None), (8, 3, None)]
+    [(7, 1, 'hall'), (9, 2, None), (8, 3, None)]
     """
     by_label = {r.label: r for r in old_regions}
     o = overlaps(old, new)
-    same = o.identical()
+    same = o.mutual()
     carried = carry_over(old, new, [r.label for r in by_label.values() if r.named], overlap=o)
     into = {m.new: m for m in carried.moves}
     kept_ids = {b: by_label[a].region_id for a, b in same.items() if a in by_label}

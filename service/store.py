@@ -119,6 +119,7 @@ def _utc(t: datetime) -> datetime:
 
 class _Map(_Base):
     __tablename__ = "maps"
+    __table_args__ = {"sqlite_autoincrement": True}  # ids are never reused (caches key on them)
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     name: Mapped[str] = mapped_column(String(200))
@@ -140,7 +141,7 @@ class _Map(_Base):
 
 class _Segmentation(_Base):
     __tablename__ = "segmentations"
-    __table_args__ = (UniqueConstraint("map_id", "revision"),)
+    __table_args__ = (UniqueConstraint("map_id", "revision"), {"sqlite_autoincrement": True})
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     map_id: Mapped[int] = mapped_column(ForeignKey("maps.id", ondelete="CASCADE"), index=True)
@@ -186,6 +187,7 @@ class MapInfo:
     params: dict[str, Any]
     n_regions: int
     n_named: int
+    next_region_id: int
 
     @property
     def etag(self) -> str:
@@ -213,6 +215,7 @@ class Labelling:
     map: MapInfo
     segmentation: Segmentation
     regions: tuple[RegionInfo, ...]
+    segmentation_id: int  # the stored row; never reused, so a key for caches of derived data
 
     def region(self, region_id: int) -> RegionInfo:
         for r in self.regions:
@@ -304,7 +307,8 @@ def _map_info(row: _Map, seg: _Segmentation, n_named: int) -> MapInfo:
                    updated_at=_utc(row.updated_at), version=row.version, revision=row.revision, width=row.width,
                    height=row.height, resolution=row.resolution,
                    origin=(row.origin_x, row.origin_y, row.origin_yaw), source=row.source, method=seg.method,
-                   params=dict(seg.params), n_regions=seg.n_regions, n_named=n_named)
+                   params=dict(seg.params), n_regions=seg.n_regions, n_named=n_named,
+                   next_region_id=row.next_region_id)
 
 
 def _region_info(r: _Region) -> RegionInfo:
@@ -391,7 +395,7 @@ class Store:
                                 .order_by(_Region.label)).all()
             info = _map_info(row, seg_row, sum(1 for r in regions if r.name is not None or r.category is not None))
             seg = self._segmentation(s, row, seg_row)
-            return Labelling(info, seg, tuple(_region_info(r) for r in regions))
+            return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id)
 
     def _segmentation(self, s: Session, row: _Map, seg_row: _Segmentation) -> Segmentation:
         # segmentation rows never change, so a decoded one stays valid for as long as it is kept

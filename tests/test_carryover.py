@@ -78,19 +78,28 @@ def test_shape_mismatch_is_a_parameter_error() -> None:
         overlaps(np.zeros((2, 2), int), np.zeros((2, 3), int))
 
 
-def test_plan_keeps_ids_of_unchanged_regions_and_moves_names() -> None:
-    old = np.array([[1, 1, 1, 2, 2, 3]])
-    new = np.array([[1, 1, 1, 1, 1, 2]])  # 1 and 2 merged, 3 unchanged
-    before = [Region(10, 1, "kitchen", "kitchen"), Region(11, 2, "pantry", "storage"), Region(12, 3, None, "other")]
-    p = plan_regions(before, old, new, next_region_id=13)
+def test_plan_keeps_ids_of_regions_that_stay_and_reports_names() -> None:
+    old = np.array([[1, 1, 1, 2, 2, 3, 4, 4]])
+    new = np.array([[1, 1, 1, 1, 1, 2, 3, 4]])  # 1 and 2 merged, 3 unchanged, 4 split in two halves
+    before = [Region(10, 1, "kitchen", "kitchen"), Region(11, 2, "pantry", "storage"), Region(12, 3, None, "other"),
+              Region(13, 4, "hall")]
+    p = plan_regions(before, old, new, next_region_id=14)
     assert [(r.region_id, r.label, r.name, r.category) for r in p.regions] == [
-        (13, 1, "kitchen", "kitchen"),
-        (12, 2, None, "other"),
+        (10, 1, "kitchen", "kitchen"),  # holds all of 10 and 3/5 of it came from 10: same region
+        (12, 2, None, "other"),  # unchanged
+        (14, 3, "hall", None),  # half of 13 is not more than half: a new id; the name goes to the lower label
+        (15, 4, None, None),
     ]
-    assert p.next_region_id == 14
-    assert [r.region_id for r in p.kept] == [12]
-    assert [(a.region_id, b.region_id) for a, b, _ in p.moved] == [(10, 13)]
+    assert p.next_region_id == 16
+    assert [r.region_id for r in p.kept] == [10, 12]
+    assert [(a.region_id, b.region_id) for a, b, _ in p.moved] == [(13, 14)]
     assert [(r.name, d.best) for r, d in p.dropped] == [("pantry", 1)]
+
+
+def test_mutual_matches_are_one_to_one() -> None:
+    o = overlaps(np.array([[1, 1, 1, 2, 2, 2]]), np.array([[1, 1, 2, 2, 2, 2]]))
+    assert o.mutual() == {1: 1, 2: 2}
+    assert o.identical() == {}
 
 
 labels = arrays(np.int32, st.tuples(st.integers(1, 12), st.integers(1, 12)), elements=st.integers(0, 5))
