@@ -25,7 +25,10 @@ from segmentation.grid import FREE, OCCUPIED, image_rows
 from segmentation.io import decode_image
 from segmentation.metrics import gt_rooms, score
 
-__all__ = ["BenchmarkMap", "MapResult", "find_maps", "load_benchmark_image", "evaluate_map", "evaluate"]
+__all__ = [
+    "BenchmarkMap", "MapResult", "find_maps", "load_benchmark_image", "ground_truth", "evaluate_map", "evaluate",
+    "summarise", "results_json", "print_results", "leave_one_out",
+]
 
 RESOLUTION = 0.05
 FREE_ABOVE = 250  # dataset rule: gray > 250 is free
@@ -92,6 +95,8 @@ def evaluate_map(
     grid = load_benchmark_image(m.path)
     rooms = ground_truth(m.gt_path)
     t_load = time.perf_counter() - t0
+    if params.get("k") == "from_gt":  # the spectral baseline given the true room count
+        params = {**params, "k": int(rooms.max())}
     seg = segment(grid, method=method, **params)
     raster_img = image_rows(seg.label_raster)
     rs = score(rooms, raster_img)
@@ -151,3 +156,59 @@ def evaluate(
 
 def results_json(results: list[MapResult], summary: Mapping[str, Any], **meta: Any) -> str:
     return json.dumps({"meta": meta, "summary": summary, "maps": [asdict(r) for r in results]}, indent=2)
+
+
+def print_results(results: list[MapResult], summary: Mapping[str, Mapping[str, float]]) -> None:
+    """The per-map table and the summary, as ``regionmap evaluate`` prints them."""
+    print(f"{'map':18s} {'variant':9s} {'recall':>7s} {'precis.':>7s} {'rooms':>5s} {'segs':>5s} "
+          f"{'time ms':>8s}  raster R/P")
+    for r in results:
+        seg_ms = 1000 * sum(v for k, v in r.timings.items() if k not in ("load",))
+        flag = ""
+        if abs(r.recall - r.raster_recall) > 0.5 or abs(r.precision - r.raster_precision) > 0.5:
+            flag = "  <- polygons differ from the label raster by more than 0.5 points"
+        print(f"{r.name:18s} {r.variant:9s} {r.recall:7.1f} {r.precision:7.1f} {r.n_rooms:5d} {r.n_segments:5d} "
+              f"{seg_ms:8.1f}  {r.raster_recall:.1f}/{r.raster_precision:.1f}{flag}")
+    for variant, s in summary.items():
+        print(f"{variant:9s} mean recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}   "
+              f"precision {s['precision_mean']:.1f} +- {s['precision_std']:.1f}   ({s['n_maps']} maps)")
+
+
+def leave_one_out(
+    folder: str | Path, *, method: str, grid: Mapping[str, list[Any]], base: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Leave-one-out choice of parameters over the maps of a folder.
+
+    Every combination of ``grid`` is scored on every map once (label rasters); for
+    each held-out map the combination with the best mean F-score of recall and
+    precision on the other maps is chosen and scored on the held-out map.
+    """
+    import itertools
+
+    names = list(grid)
+    combos = [dict(zip(names, values, strict=True)) for values in itertools.product(*grid.values())]
+    maps = find_maps(folder)
+    table = []  # table[c][m] = (recall, precision)
+    for combo in combos:
+        params = {**(base or {}), **combo}
+        table.append([evaluate_map(m, method=method, params=params, score_polygons=False) for m in maps])
+
+    def f1(r: MapResult) -> float:
+        return 2 * r.recall * r.precision / max(r.recall + r.precision, 1e-9)
+
+    folds = []
+    for k, m in enumerate(maps):
+        same = [i for i, other in enumerate(maps) if other.variant == m.variant and i != k]
+        best = max(range(len(combos)), key=lambda c: statistics.fmean(f1(table[c][i]) for i in same))
+        held = table[best][k]
+        folds.append({"map": m.name, "variant": m.variant, "chosen": combos[best],
+                      "recall": held.recall, "precision": held.precision})
+    out: dict[str, Any] = {"folds": folds, "combos": len(combos)}
+    for variant in ("plain", "furnished"):
+        fs = [f for f in folds if f["variant"] == variant]
+        if fs:
+            out[variant] = {"recall_mean": statistics.fmean(f["recall"] for f in fs),
+                            "recall_std": statistics.pstdev(f["recall"] for f in fs),
+                            "precision_mean": statistics.fmean(f["precision"] for f in fs),
+                            "precision_std": statistics.pstdev(f["precision"] for f in fs)}
+    return out

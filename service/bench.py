@@ -1,0 +1,145 @@
+"""Speed, scaling and stability benchmarks (``regionmap bench``): figures printed, never asserted.
+
+* per-map stage timings over a benchmark folder (load, quadtree, graph, MI, tree,
+  cut, merge, raster, polygons, GeoJSON), the median and the maximum;
+* scaling: a generated office floor (the bundled ``office_1000`` map tiled n x n)
+  from about 1e3 to 1e6 leaves, time per leaf, and the spectral baseline beside it;
+  the largest case (10000 x 10000 cells) runs in a child process so that its peak
+  memory is its own;
+* stability: the map padded by 5 px left and 3 px top; the share of the labelled
+  area that changes region under the best one-to-one match.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import polygons
+from segmentation import OccupancyGrid, load_map, segment
+from segmentation.grid import UNKNOWN
+from segmentation.metrics import changed_fraction
+
+from .benchmark import find_maps, load_benchmark_image
+
+__all__ = ["stage_timings", "scaling", "stability", "office_floor"]
+
+STAGES = ("load", "quadtree", "graph", "mi", "tree", "cut", "merge", "raster", "polygons", "geojson")
+SAMPLES = Path(__file__).resolve().parent / "samples"
+
+
+def _timed_run(path: Path, method: str, params: Mapping[str, Any]) -> dict[str, float]:
+    t0 = time.perf_counter()
+    grid = load_benchmark_image(path)
+    t1 = time.perf_counter()
+    seg = segment(grid, method=method, **params)
+    t2 = time.perf_counter()
+    fc = polygons.to_feature_collection(seg)
+    t3 = time.perf_counter()
+    json.dumps(fc)
+    t4 = time.perf_counter()
+    out = {"load": t1 - t0, **seg.timings, "polygons": t3 - t2, "geojson": t4 - t3}
+    out["segment+polygons"] = t3 - t1
+    out["leaves"] = float(len(seg.leaves))
+    return out
+
+
+def stage_timings(
+    folder: str | Path, *, method: str = "mi_clearance", params: Mapping[str, Any] | None = None, repeat: int = 3
+) -> dict[str, dict[str, float]]:
+    """Best-of-``repeat`` stage timings (seconds) of every plain map of a benchmark folder."""
+    out = {}
+    for m in find_maps(folder, variants=("plain",)):
+        runs = [_timed_run(m.path, method, params or {}) for _ in range(repeat)]
+        out[m.name] = min(runs, key=lambda r: r["segment+polygons"])
+    return out
+
+
+def office_floor(tiles: int) -> OccupancyGrid:
+    """The bundled 1000 x 1000 office map tiled ``tiles x tiles``, joined by corridors."""
+    base = load_map(SAMPLES / "office_1000.yaml")
+    cells = np.tile(base.cells, (tiles, tiles))
+    # join neighbouring tiles: a 2 m corridor cut through the tile seams on every row of tiles
+    free_rows = np.nonzero(base.free.any(axis=1))[0]
+    mid = int(free_rows[len(free_rows) // 2])
+    for t in range(tiles):
+        r = t * base.height + mid
+        cells[r - 20 : r + 20, :][cells[r - 20 : r + 20, :] == UNKNOWN] = 0
+    return OccupancyGrid(cells, base.resolution, base.origin)
+
+
+def _scaling_point(tiles: int, min_cell_m: float, method: str, k: int | None) -> dict[str, float]:
+    grid = office_floor(tiles)
+    params: dict[str, Any] = {"min_cell_m": min_cell_m}
+    if k is not None:
+        params["k"] = k
+    t0 = time.perf_counter()
+    seg = segment(grid, method=method, **params)
+    t1 = time.perf_counter()
+    n = len(seg.leaves)
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    return {"cells": float(grid.width * grid.height), "leaves": float(n), "seconds": t1 - t0,
+            "us_per_leaf": 1e6 * (t1 - t0) / max(n, 1), "peak_rss_gib": rss, "regions": float(seg.n_regions)}
+
+
+def scaling_child(tiles: int, min_cell_m: float, method: str, k: int | None) -> dict[str, float]:
+    """One scaling point in a fresh interpreter, so that its peak memory is its own."""
+    code = (
+        "import json, sys; from service.bench import _scaling_point; "
+        f"print(json.dumps(_scaling_point({tiles}, {min_cell_m}, {method!r}, {k!r})))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"scaling point {tiles}x{tiles} failed: {done.stderr.strip()[-500:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def scaling(points: list[tuple[int, float]], *, spectral_up_to: int = 2) -> list[dict[str, Any]]:
+    """Scaling curve of the default method, and of spectral on the smaller maps."""
+    rows: list[dict[str, Any]] = []
+    for tiles, cell in points:
+        rows.append({"method": "mi_clearance", "tiles": tiles, "min_cell_m": cell,
+                     **scaling_child(tiles, cell, "mi_clearance", None)})
+        if tiles <= spectral_up_to:
+            rows.append({"method": "spectral", "tiles": tiles, "min_cell_m": cell,
+                         **scaling_child(tiles, cell, "spectral", 20 * tiles * tiles)})
+    return rows
+
+
+def _shifted(grid: OccupancyGrid, left: int, top: int) -> OccupancyGrid:
+    """The grid padded with non-free cells: ``left`` columns on the left, ``top`` image rows on top."""
+    cells = np.pad(grid.cells, ((0, top), (left, 0)), constant_values=UNKNOWN)  # grid row 0 is the bottom
+    return OccupancyGrid(cells, grid.resolution, grid.origin)
+
+
+def stability(
+    folder: str | Path, *, method: str = "mi_clearance", params: Mapping[str, Any] | None = None,
+    left: int = 5, top: int = 3,
+) -> dict[str, float]:
+    """Per map, the share of the labelled area that changes region when the map is shifted."""
+    out = {}
+    for m in find_maps(folder):
+        grid = load_benchmark_image(m.path)
+        a = segment(grid, method=method, **(params or {})).label_raster
+        b = segment(_shifted(grid, left, top), method=method, **(params or {})).label_raster
+        out[f"{m.name}/{m.variant}"] = changed_fraction(a, b[: grid.height, left:])
+    return out
+
+
+def print_stage_table(rows: Mapping[str, Mapping[str, float]]) -> None:
+    cols = [s for s in STAGES if any(s in r for r in rows.values())] + ["segment+polygons"]
+    print(f"{'map':18s} {'leaves':>7s} " + " ".join(f"{c[:8]:>8s}" for c in cols) + "   (ms)")
+    for name, r in rows.items():
+        print(f"{name:18s} {int(r['leaves']):7d} " + " ".join(f"{1000 * r.get(c, 0.0):8.1f}" for c in cols))
+    for label, fn in (("median", statistics.median), ("max", max)):
+        print(f"{label:18s} {'':7s} " + " ".join(f"{1000 * fn([r.get(c, 0.0) for r in rows.values()]):8.1f}"
+                                                 for c in cols))
