@@ -123,3 +123,12 @@ def all_rings(geoms: NDArray[np.object_]) -> tuple[NDArray[np.object_], NDArray[
     parts, owner = shapely.get_parts(geoms, return_index=True)
     rings, part = shapely.get_rings(parts, return_index=True)
     return rings, owner[part]
+
+
+def compact(raster: NDArray[np.integer]) -> NDArray[np.integer]:
+    """The raster in the narrowest unsigned dtype that holds its labels (comparisons get cheaper)."""
+    top = int(raster.max()) if raster.size else 0
+    for dtype in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(dtype).max:
+            return raster.astype(dtype, copy=False)
+    return raster.astype(np.int64, copy=False)

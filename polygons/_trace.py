@@ -26,6 +26,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ._common import compact
+
 __all__ = ["Rings", "trace_rings", "assemble_polygons"]
 
 # Travel directions, numbered counter-clockwise so that "turn left" is d + 1 (mod 4).
@@ -49,19 +51,10 @@ class Rings:
     area2: NDArray[np.int64]
 
 
-def _compact(raster: NDArray[np.integer]) -> NDArray[np.integer]:
-    """The raster in the narrowest unsigned dtype that holds its labels (comparisons get cheaper)."""
-    top = int(raster.max()) if raster.size else 0
-    for dtype in (np.uint8, np.uint16, np.uint32):
-        if top <= np.iinfo(dtype).max:
-            return raster.astype(dtype, copy=False)
-    return raster.astype(np.int64, copy=False)
-
-
 def _corner_events(raster: NDArray[np.integer]) -> tuple[NDArray[np.int64], ...]:
     """Every boundary edge arriving at a non-straight grid vertex: x, y, label, in and out direction."""
     h, w = raster.shape
-    p = np.pad(_compact(raster), 1)
+    p = np.pad(compact(raster), 1)
     # Edges around grid vertex (x, y): left/right on line y, down/up on line x.
     horiz = np.zeros((h + 1, w + 2), dtype=bool)
     np.not_equal(p[:-1, 1:-1], p[1:, 1:-1], out=horiz[:, 1:-1])
@@ -110,7 +103,7 @@ def _successors(x, y, lab, din, dout, shape: tuple[int, int]) -> NDArray[np.int6
             pos = np.searchsorted(tkeys, keys[src], side="right")
         else:
             pos = np.searchsorted(tkeys, keys[src], side="left") - 1
-        succ[src] = targets[order[np.clip(pos, 0, targets.size - 1)]]
+        succ[src] = targets[order[np.minimum(np.maximum(pos, 0), targets.size - 1)]]
     line = np.where(dout % 2 == 0, y, x)
     if not (
         np.array_equal(lab[succ], lab) and np.array_equal(np.where(dout % 2 == 0, y[succ], x[succ]), line)

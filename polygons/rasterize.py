@@ -80,6 +80,19 @@ def _crossings(geoms: NDArray[np.object_], values: NDArray[np.int64], height: in
     return row, x, values[owner[ring[seg[edge]]]]
 
 
+def _check_disjoint(row: NDArray[np.int64], c0: NDArray[np.int64], c1: NDArray[np.int64], width: int) -> None:
+    """Raise if two filled runs ``[c0, c1)`` of one row share a cell."""
+    order = np.lexsort((c0, row))
+    row, c0, c1 = row[order], c0[order], c1[order]
+    # Running max of c1 within each row: rows are offset so an earlier row never wins.
+    base = row * (width + 1)
+    reach = np.maximum.accumulate(base + c1) - base
+    same_row = row[1:] == row[:-1]
+    clash = np.maximum(0, np.minimum(reach[:-1], c1[1:]) - c0[1:]) * same_row
+    if clash.any():
+        raise ParameterError(f"region polygons overlap on at least {int(clash.sum())} cell centres")
+
+
 def regions_to_label_raster(
     source: Mapping[str, Any] | Sequence[Any],
     grid: OccupancyGrid,
@@ -134,14 +147,9 @@ def regions_to_label_raster(
     c1 = np.clip(np.ceil(x[1::2] - 0.5), 0, w).astype(np.int64)
     keep = c1 > c0
     r, val, c0, c1 = r[keep], val[keep], c0[keep], c1[keep]
-    n = h * (w + 1)
-    start, stop = r * (w + 1) + c0, r * (w + 1) + c1
-    label = np.bincount(start, val, n) - np.bincount(stop, val, n)
-    cover = np.bincount(start, minlength=n) - np.bincount(stop, minlength=n)
-    label = np.cumsum(label.reshape(h, w + 1), axis=1)[:, :w]
-    cover = np.cumsum(cover.reshape(h, w + 1), axis=1)[:, :w]
-    overlap = int((cover > 1).sum())
-    if overlap:
-        raise ParameterError(f"region polygons overlap on {overlap} cell centres")
-    out[:] = np.rint(label)
+    _check_disjoint(r, c0, c1, w)
+    diff = np.zeros(h * (w + 1), dtype=np.int64)
+    np.add.at(diff, r * (w + 1) + c0, val)
+    np.add.at(diff, r * (w + 1) + c1, -val)
+    out[:] = np.cumsum(diff.reshape(h, w + 1), axis=1)[:, :w]
     return out

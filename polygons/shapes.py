@@ -144,9 +144,10 @@ def _convex_parts(rects: Rectangles, labels: NDArray[np.int64]) -> NDArray[np.ob
 
 
 def _label_points(geoms: NDArray[np.object_]) -> NDArray[np.float64]:
-    """Centre of the maximum inscribed circle of each geometry, to one grid cell."""
-    circles = shapely.maximum_inscribed_circle(geoms, 1.0)
-    return shapely.get_coordinates(shapely.get_point(circles, 0))
+    """Centre of the maximum inscribed circle of each geometry, to 2 % of its size (>= 1 cell)."""
+    tolerance = np.maximum(1.0, 0.02 * np.sqrt(shapely.area(geoms)))
+    circles = shapely.maximum_inscribed_circle(geoms, tolerance)
+    return shapely.get_coordinates(shapely.get_point(circles, 0)).reshape(-1, 2)
 
 
 def _simplify(

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from segmentation.grid import OccupancyGrid
 
-from ._common import check_raster, run_bounds, to_frame
+from ._common import check_raster, compact, run_bounds, to_frame
 
 __all__ = ["Passages", "passages"]
 
@@ -56,16 +56,21 @@ class Passages:
         return {k: sorted(v) for k, v in sorted(out.items())}
 
 
-def _edge_runs(lo: NDArray[np.integer], hi: NDArray[np.integer]) -> tuple[NDArray[np.int64], ...]:
-    """Runs of consecutive shared edges between the cells ``lo`` and ``hi`` (same shape).
+def _edge_runs(raster: NDArray[np.integer], axis: int) -> tuple[NDArray[np.int64], ...]:
+    """Runs of consecutive edges shared by two regions, between cells adjacent along ``axis``.
 
-    Runs go along axis 0 of the arrays. Returns (line, start, stop, a, b): the edge index
-    across the runs, the first and one-past-last index along them, and the label pair.
+    ``axis=1``: vertical edges at ``x = c + 1`` (cells ``[r, c]``, ``[r, c + 1]``), runs along
+    rows. ``axis=0``: horizontal edges at ``y = r + 1``, runs along columns. Returns (line,
+    start, stop, a, b): the edge's line index (c or r), the first and one-past-last index
+    along the run, and the label pair ``a < b``.
     """
+    lo = raster[:, :-1] if axis == 1 else raster[:-1]
+    hi = raster[:, 1:] if axis == 1 else raster[1:]
     shared = (lo != hi) & (lo != 0) & (hi != 0)
-    along, line = np.divmod(np.flatnonzero(shared), lo.shape[1])
-    u, v = lo[along, line].astype(np.int64), hi[along, line].astype(np.int64)
+    r, c = np.divmod(np.flatnonzero(shared), lo.shape[1])
+    u, v = lo[r, c].astype(np.int64), hi[r, c].astype(np.int64)
     a, b = np.minimum(u, v), np.maximum(u, v)
+    line, along = (c, r) if axis == 1 else (r, c)
     order = np.lexsort((along, line, b, a))
     along, line, a, b = along[order], line[order], a[order], b[order]
     first, last = run_bounds(along, a, b, line)
@@ -96,12 +101,10 @@ def passages(label_raster: NDArray[np.integer], grid: OccupancyGrid, *, frame: s
     >>> p.pairs.tolist(), p.lengths_m.round(6).tolist(), p.geoms[0].wkt
     ([[1, 2]], [0.1], 'LINESTRING (0.1 0, 0.1 0.1)')
     """
-    raster = check_raster(label_raster, grid)
+    raster = compact(check_raster(label_raster, grid))
     grid.affine(frame)
-    # Vertical edges at x = c + 1 between columns c and c + 1, runs along rows.
-    vx, vy0, vy1, va, vb = _edge_runs(raster[:, :-1], raster[:, 1:])
-    # Horizontal edges at y = r + 1 between rows r and r + 1, runs along columns.
-    hy, hx0, hx1, ha, hb = _edge_runs(raster[:-1].T, raster[1:].T)
+    vx, vy0, vy1, va, vb = _edge_runs(raster, axis=1)
+    hy, hx0, hx1, ha, hb = _edge_runs(raster, axis=0)
     x0 = np.concatenate([vx + 1, hx0]).astype(np.float64)
     y0 = np.concatenate([vy0, hy + 1]).astype(np.float64)
     x1 = np.concatenate([vx + 1, hx1]).astype(np.float64)

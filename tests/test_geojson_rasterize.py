@@ -113,7 +113,12 @@ def test_frame_defaults_to_the_collection_and_a_contradiction_is_an_error():
 @pytest.mark.parametrize(
     ("source", "match"),
     [
-        ([shapely.box(0, 0, 2, 1), shapely.box(1, 0, 2, 1)], "overlap on 1 cell"),  # overlapping polygons
+        (
+            [shapely.box(0, 0, 2, 1), shapely.box(1, 0, 2, 1)],
+            "overlap on at least 1 cell",
+        ),  # overlapping polygons
+        ([shapely.box(0, 0, 3, 1), shapely.box(1, 0, 2, 2)], "overlap on at least 1 cell"),  # one inside
+        ([shapely.box(0, 0, 3, 1), shapely.box(0, 0, 1, 1), shapely.box(2, 0, 3, 1)], "at least 2 cell"),
         ("not geometry", "sequence of geometries"),  # a string
         ([42], "int"),  # not a geometry
         (
