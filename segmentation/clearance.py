@@ -47,6 +47,15 @@ def _cropped(qt: Quadtree, d: NDArray[np.float32]) -> tuple[NDArray[np.int64], N
     return qt.leaf_ids[:h, :w], out
 
 
+def _max_every(a: NDArray[np.float32], step: int, axis: int) -> NDArray[np.float32]:
+    """Maximum over consecutive groups of ``step`` entries along ``axis`` (length divisible by step)."""
+    pick = (lambda k: a[k::step]) if axis == 0 else (lambda k: a[:, k::step])
+    out = pick(0).copy()
+    for k in range(1, step):
+        np.maximum(out, pick(k), out=out)
+    return out
+
+
 def bottlenecks(
     qt: Quadtree, dist: NDArray[np.float32], i: NDArray[np.int64], j: NDArray[np.int64]
 ) -> NDArray[np.float64]:
@@ -59,8 +68,8 @@ def bottlenecks(
     ids, d = _cropped(qt, dist)
     h, w = ids.shape
     n = len(qt.leaves)
-    across_cols = np.minimum(d[:, s - 1 :: s][:, :-1], d[:, s::s]).reshape(h, s, w - 1).max(axis=1)
-    across_rows = np.minimum(d[s - 1 :: s, :][:-1, :], d[s::s, :]).reshape(h - 1, w, s).max(axis=2)
+    across_cols = _max_every(np.minimum(d[:, s - 1 :: s][:, :-1], d[:, s::s]), s, 0)
+    across_rows = _max_every(np.minimum(d[s - 1 :: s, :][:-1, :], d[s::s, :]), s, 1)
     keys, vals = [], []
     for a, b, v in ((ids[:, :-1], ids[:, 1:], across_cols), (ids[:-1, :], ids[1:, :], across_rows)):
         k = (a >= 0) & (b >= 0) & (a != b)
@@ -82,7 +91,7 @@ def peaks(qt: Quadtree, dist: NDArray[np.float32]) -> NDArray[np.float64]:
     s = qt.finest
     ids, d = _cropped(qt, dist)
     h, w = ids.shape
-    block = d.reshape(h, s, w, s).max(axis=(1, 3))
+    block = _max_every(_max_every(d, s, 1), s, 0)
     out = np.zeros(len(qt.leaves), np.float64)
     inside = ids >= 0
     np.maximum.at(out, ids[inside], block[inside].astype(np.float64))
@@ -157,4 +166,8 @@ def absorb_clutter(free: NDArray[np.bool_], resolution: float, max_area_m2: floa
     small = area * resolution * resolution < max_area_m2
     small &= ~((x == 0) | (y == 0) | (x + w == free.shape[1]) | (y + h == free.shape[0]))
     small[0] = False  # label 0 is the free space itself
-    return free | small[lab]
+    out = free.copy()
+    for k in np.nonzero(small)[0]:  # small components have small boxes: paint each in its own
+        box = (slice(y[k], y[k] + h[k]), slice(x[k], x[k] + w[k]))
+        out[box] |= lab[box] == k
+    return out

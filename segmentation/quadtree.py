@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from numpy.typing import NDArray
 
@@ -151,8 +152,17 @@ def _block_counts(free: NDArray[np.bool_], finest: int, m: int) -> NDArray[np.in
     tight = np.zeros((h * finest, w * finest), dtype=np.uint8)
     tight[: free.shape[0], : free.shape[1]] = free
     counts = np.zeros((m, m), dtype=np.int64)
-    counts[:h, :w] = tight.reshape(h, finest, w, finest).sum(axis=(1, 3), dtype=np.int64)
+    if finest == 1:
+        counts[:h, :w] = tight
+        return counts
+    corner = cv2.integral(tight, sdepth=cv2.CV_32S)[::finest, ::finest]  # summed-area table at node corners
+    counts[:h, :w] = corner[1:, 1:] - corner[:-1, 1:] - corner[1:, :-1] + corner[:-1, :-1]
     return counts
+
+
+def _quads(a: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], ...]:
+    """The four children of every 2x2 block, as four arrays of half the side."""
+    return a[0::2, 0::2], a[0::2, 1::2], a[1::2, 0::2], a[1::2, 1::2]
 
 
 def _leaf_masks(state: NDArray[np.int8]) -> list[NDArray[np.bool_]]:
@@ -160,10 +170,10 @@ def _leaf_masks(state: NDArray[np.int8]) -> list[NDArray[np.bool_]]:
     states = [state]
     while states[-1].shape[0] > 1:
         s = states[-1]
-        k = s.shape[0] // 2
-        q = s.reshape(k, 2, k, 2)
-        full = (q == _FULL).all(axis=(1, 3))
-        empty = (q == _EMPTY).all(axis=(1, 3))
+        f00, f01, f10, f11 = _quads(s == _FULL)
+        e00, e01, e10, e11 = _quads(s == _EMPTY)
+        full = f00 & f01 & f10 & f11
+        empty = e00 & e01 & e10 & e11
         states.append(np.where(full, _FULL, np.where(empty, _EMPTY, _MIXED)).astype(np.int8))
     masks = []
     for level, s in enumerate(states):

@@ -48,15 +48,14 @@ def fill_free(
     win = out[r0:r1, c0:c1]
     todo_w = todo[r0:r1, c0:c1]
     big = int(win.max()) >= 65535
-    cur = win.astype(np.float32 if big else np.uint16)
+    cur = np.ascontiguousarray(win, dtype=np.float32 if big else np.uint16)
+    todo_u8 = todo_w.astype(np.uint8)
     for _ in range(max_steps):
         grown = cv2.dilate(cur, _CROSS)
-        newly = todo_w & (grown > 0)
-        if not newly.any():
+        reached = cv2.bitwise_and(todo_u8, (grown > 0).view(np.uint8))
+        if not cv2.countNonZero(reached):
             break
-        cur[newly] = grown[newly]
-        todo_w = todo_w & ~newly
-        if not todo_w.any():
-            break
+        cv2.copyTo(grown, reached, cur)
+        cv2.subtract(todo_u8, reached, dst=todo_u8)
     out[r0:r1, c0:c1] = cur.astype(np.int32)
     return out
