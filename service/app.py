@@ -1,0 +1,61 @@
+"""The FastAPI application: :func:`create_app` wires settings, worker pool, limits and routes."""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI
+
+from .errors import install_error_handlers
+from .maps_api import install_maps
+from .middleware import BodyLimitMiddleware
+from .pool import WorkerPool
+from .routes import AppState, health_router, v1_router
+from .settings import Settings
+
+__all__ = ["create_app"]
+
+DESCRIPTION = """\
+Turns a robot's occupancy-grid map into named regions (rooms, corridors) and answers GeoJSON.
+
+Send the map as a ROS map_server YAML + PGM/PNG (multipart parts `yaml` and `image`), as a bare
+PNG/PGM body with query parameters, or as a nav_msgs/OccupancyGrid in JSON. `GET /v1/methods` lists
+the methods, every parameter with its default, unit and range, and this server's limits.
+"""
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """The regionmap service.
+
+    Parameters
+    ----------
+    settings : Settings, optional
+        Defaults to :meth:`Settings.from_env` (``REGIONMAP_*`` variables), read now,
+        not at import time.
+
+    The worker processes start with the app (its lifespan) and stop with it.
+    """
+    settings = settings if settings is not None else Settings.from_env()
+    state = AppState(settings=settings)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        pool = state.pool = WorkerPool(settings.workers)
+        try:
+            yield
+        finally:
+            if state.pool is pool:
+                state.pool = None
+            pool.close()
+            app.state.maps_store.close()
+
+    app = FastAPI(title="regionmap", version="0.1.0", description=DESCRIPTION, lifespan=lifespan,
+                  docs_url="/docs", redoc_url=None)
+    app.state.regionmap = state
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    install_error_handlers(app)
+    app.include_router(v1_router)
+    app.include_router(health_router)
+    install_maps(app, settings)  # /v1/maps (stored maps and their names) and the labelling page at /
+    return app

@@ -1,0 +1,241 @@
+"""The ``regionmap`` command: segment a map file, draw it, or serve the HTTP API.
+
+Bad input ends with one line on stderr (``regionmap: error: ...``) and exit status 1;
+a malformed command line exits with 2 (argparse's convention). No tracebacks for
+either.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from segmentation import DEFAULT_METHOD, METHODS, RegionMapError, load_map
+
+from . import jobs
+from .params import (
+    LOAD_PARAMS,
+    OUTPUT_PARAMS,
+    describe_param,
+    describe_variants,
+    method_params,
+    parse_load_parameters,
+    parse_options,
+)
+from .settings import Settings, SettingsError
+
+__all__ = ["main", "build_parser"]
+
+MAP_HELP = (
+    "the map: a ROS map_server / nav2 map YAML (map.yaml next to its map.pgm or map.png, as map_saver "
+    "writes them), a bare .pgm/.png image (then give --resolution and --origin), or a "
+    "nav_msgs/OccupancyGrid message saved as .json (e.g. `ros2 topic echo --once --json /map`-style "
+    "output with info and data)"
+)
+EPILOG = (
+    "Coordinates: --frame map (default) gives metres in the map frame, as RViz shows the map (origin and "
+    "resolution of the YAML applied); --frame pixel gives image pixels, y down. "
+    "Negative values need '=': --origin=-12.5,-8,0."
+)
+SAMPLE_MAP = "floorplan"
+
+
+class CliError(Exception):
+    """A problem the user can fix; printed as one line."""
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _help(text: str) -> str:
+    return text.replace("%", "%%")
+
+
+def _add_param_options(parser: argparse.ArgumentParser) -> None:
+    """The method, output and load parameters as options, generated from the registry."""
+    names = sorted(METHODS)
+    group = parser.add_argument_group("segmentation (see GET /v1/methods for the same list)")
+    group.add_argument("--method", default=argparse.SUPPRESS,
+                       help=f"segmentation method, one of {names}; default {DEFAULT_METHOD}")
+    for name, variants in method_params().items():
+        kind = variants[0][0].kind
+        group.add_argument(_flag(name), dest=name, metavar=kind.__name__.upper(),
+                           default=argparse.SUPPRESS, help=_help(describe_variants(variants)))
+    out = parser.add_argument_group("output")
+    for p in OUTPUT_PARAMS:
+        if p.kind is bool:
+            out.add_argument(_flag(p.name), dest=p.name, action="store_const", const="true",
+                             default=argparse.SUPPRESS, help=p.description)
+        else:
+            out.add_argument(_flag(p.name), dest=p.name, default=argparse.SUPPRESS,
+                             help=_help(describe_param(p)))
+    load = parser.add_argument_group("bare images only (a map YAML or OccupancyGrid JSON carries its own)")
+    for p in LOAD_PARAMS:
+        if p.kind is bool:
+            load.add_argument(_flag(p.name), dest=p.name, action="store_const", const="true",
+                              default=argparse.SUPPRESS, help=p.description)
+        else:
+            metavar = "X,Y,YAW" if p.name == "origin" else None
+            load.add_argument(_flag(p.name), dest=p.name, metavar=metavar, default=argparse.SUPPRESS,
+                              help=_help(describe_param(p)))
+
+
+def _param_texts(args: argparse.Namespace) -> list[tuple[str, str]]:
+    known = {"method", *method_params(), *(p.name for p in OUTPUT_PARAMS), *(p.name for p in LOAD_PARAMS)}
+    return [(k, str(v)) for k, v in vars(args).items() if k in known]
+
+
+def _segment_file(args: argparse.Namespace) -> Any:
+    path = Path(args.map)
+    is_image = path.suffix.lower() in (".png", ".pgm", ".ppm")
+    options, load_texts = parse_options(_param_texts(args), load_keys_allowed=is_image)
+    load = parse_load_parameters(load_texts) if is_image else None
+    grid = load_map(path, load)
+    return options, jobs.segment_grid(grid, options)
+
+
+def _write(target: str, data: bytes) -> None:
+    if target == "-":
+        sys.stdout.buffer.write(data)
+        sys.stdout.buffer.flush()
+        return
+    try:
+        Path(target).write_bytes(data)
+    except OSError as err:
+        raise CliError(f"cannot write {target}: {err.strerror}") from err
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    options, seg = _segment_file(args)
+    _write(args.output, jobs.dump_geojson(jobs.feature_collection(seg, options)))
+    if args.png:
+        _write(args.png, jobs.render(seg))
+    where = "stdout" if args.output == "-" else args.output
+    also = f" and {args.png}" if args.png else ""
+    print(f"{args.map}: {seg.n_regions} regions ({seg.method}) -> {where}{also}", file=sys.stderr)
+    return 0
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    _, seg = _segment_file(args)
+    _write(args.output, jobs.render(seg))
+    print(f"{args.map}: {seg.n_regions} regions ({seg.method}) -> {args.output}", file=sys.stderr)
+    return 0
+
+
+def sample_files(name: str = SAMPLE_MAP) -> tuple[Path, Path]:
+    """The packaged sample map ``name`` (YAML, PGM), as files on disk."""
+    folder = resources.files("service") / "samples"
+    yaml_path, image_path = Path(str(folder / f"{name}.yaml")), Path(str(folder / f"{name}.pgm"))
+    if not yaml_path.is_file() or not image_path.is_file():
+        raise CliError(f"the sample map {name} is not installed (looked in {folder}); reinstall regionmap")
+    return yaml_path, image_path
+
+
+def sample_instructions(host: str, port: int) -> str:
+    """What ``serve --sample`` prints: where to look, and a curl command posting the sample map."""
+    shown = "127.0.0.1" if host in ("0.0.0.0", "::", "") else host
+    base = f"http://{shown}:{port}"
+    yaml_path, image_path = sample_files()
+    form = f"-F yaml=@{yaml_path} -F image=@{image_path}"
+    return "\n".join([
+        f"regionmap is starting on {base}",
+        f"  API docs (try it in the browser): {base}/docs",
+        f"  methods, parameters, limits:      {base}/v1/methods",
+        "  segment the bundled sample floor plan (GeoJSON):",
+        f"    curl {form} {base}/v1/segment",
+        "  the same as a picture:",
+        f"    curl {form} -o regions.png {base}/v1/render",
+        "Stop with Ctrl+C.",
+    ])
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    import uvicorn
+
+    from .app import create_app
+
+    try:
+        settings = Settings.from_env()
+        overrides = {k: getattr(args, k) for k in ("host", "port", "workers") if getattr(args, k) is not None}
+        settings = dataclasses.replace(settings, **overrides)
+    except SettingsError as err:
+        raise CliError(str(err)) from err
+    if args.sample:
+        print(sample_instructions(settings.host, settings.port), file=sys.stderr, flush=True)
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level)
+    return 0
+
+
+def _add_map_command(sub: Any, name: str, help_text: str, description: str) -> argparse.ArgumentParser:
+    p: argparse.ArgumentParser = sub.add_parser(name, help=help_text, description=description, epilog=EPILOG)
+    p.add_argument("map", metavar="MAP", help=MAP_HELP)
+    return p
+
+
+def _register_benchmark_commands(sub: Any) -> None:
+    """Reserved for ``regionmap evaluate`` and ``regionmap bench`` (service/benchmark.py registers them)."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="regionmap",
+        description="Split a robot's occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a "
+                    "nav_msgs/OccupancyGrid as JSON) into regions such as rooms and corridors, as GeoJSON.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    seg = _add_map_command(sub, "segment", "segment a map file into regions (GeoJSON)",
+                           "Segment a map into regions and write them as an RFC 7946 GeoJSON "
+                           "FeatureCollection.")
+    seg.add_argument("-o", "--output", default="-", metavar="OUT.geojson",
+                     help="where to write the GeoJSON (default: stdout)")
+    seg.add_argument("--png", metavar="OUT.png", default=None, help="also draw the regions into this PNG")
+    _add_param_options(seg)
+    seg.set_defaults(run=cmd_segment)
+
+    ren = _add_map_command(sub, "render", "segment a map file and draw the regions (PNG)",
+                           "Segment a map and draw its regions over it as a PNG.")
+    ren.add_argument("-o", "--output", required=True, metavar="OUT.png", help="where to write the PNG")
+    _add_param_options(ren)
+    ren.set_defaults(run=cmd_render)
+
+    srv = sub.add_parser("serve", help="serve the HTTP API (POST /v1/segment, /v1/render; /docs)",
+                         description="Serve the HTTP API. Settings come from REGIONMAP_* environment "
+                                     "variables (see README); these options override them.")
+    srv.add_argument("--host", default=None, help="address to listen on (default 127.0.0.1; 0.0.0.0 for all)")
+    srv.add_argument("--port", type=int, default=None, help="port (default 8000)")
+    srv.add_argument("--workers", type=int, default=None,
+                     help="worker processes for segmentation (default 2)")
+    srv.add_argument("--sample", action="store_true",
+                     help="print where to look and a ready curl command that posts the bundled sample map")
+    srv.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"],
+                     help="uvicorn log level (default info)")
+    srv.set_defaults(run=cmd_serve)
+
+    # ---- benchmark commands: `evaluate` and `bench` belong to service/benchmark.py ----
+    _register_benchmark_commands(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``regionmap`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.run(args))
+    except (RegionMapError, CliError) as err:
+        print(f"regionmap: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,164 @@
+"""The one table from exceptions to HTTP answers, and the handlers that apply it.
+
+Every error answer has the body ``{"type": "<machine-readable>", "detail": "<what was
+wrong and what is accepted>"}``. The library's exceptions (:mod:`segmentation.errors`)
+carry their own messages; the service adds a few classes of its own below.
+
+``ComputeLimitError`` (the map decomposes into more quadtree leaves than
+``REGIONMAP_MAX_LEAVES``) answers 413, like a map with too many pixels: the request is
+well formed but too big for this server, and the client can fix it by coarsening
+(a larger ``min_cell_m`` or a smaller ``max_depth``), which the message says.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from segmentation.errors import (
+    ComputeLimitError,
+    MapFormatError,
+    MapNotFoundError,
+    MapTooLargeError,
+    ParameterError,
+    RegionMapError,
+    UnknownMethodError,
+)
+
+from .store import MapNotStoredError, RegionNotStoredError, VersionMismatchError
+
+__all__ = [
+    "ServiceError",
+    "UnsupportedMediaTypeError",
+    "BodyTooLargeError",
+    "ComputeTimeoutError",
+    "WorkerCrashedError",
+    "UnauthorizedError",
+    "ForbiddenError",
+    "PreconditionRequiredError",
+    "ERRORS",
+    "error_status",
+    "error_response",
+    "install_error_handlers",
+]
+
+log = logging.getLogger("regionmap.service")
+
+
+class ServiceError(RegionMapError):
+    """Base class of the errors only the HTTP service raises."""
+
+
+class UnsupportedMediaTypeError(ServiceError, ValueError):
+    """The request body's Content-Type is not one we read; the message lists those we do."""
+
+
+class BodyTooLargeError(ServiceError, ValueError):
+    """The request body is longer than ``REGIONMAP_MAX_BODY_BYTES``."""
+
+
+class ComputeTimeoutError(ServiceError, TimeoutError):
+    """No worker was free, or the worker did not finish, within ``REGIONMAP_REQUEST_TIMEOUT_S``."""
+
+
+class WorkerCrashedError(ServiceError, RuntimeError):
+    """The worker process died while handling the request (killed, out of memory)."""
+
+
+class UnauthorizedError(ServiceError, PermissionError):
+    """``REGIONMAP_API_TOKEN`` is set and the request does not carry it."""
+
+
+class ForbiddenError(ServiceError, PermissionError):
+    """The request carries an API token, but not the right one."""
+
+
+class PreconditionRequiredError(ServiceError, ValueError):
+    """A write that must say which version it is based on (``If-Match``) does not."""
+
+
+# (exception class, HTTP status, "type"), most specific first: the first match wins.
+ERRORS: tuple[tuple[type[BaseException], int, str], ...] = (
+    (UnknownMethodError, 422, "unknown_method"),
+    (ParameterError, 422, "invalid_parameter"),
+    (MapTooLargeError, 413, "map_too_large"),
+    (ComputeLimitError, 413, "compute_limit"),
+    (MapNotFoundError, 422, "invalid_map"),
+    (MapFormatError, 422, "invalid_map"),
+    (UnsupportedMediaTypeError, 415, "unsupported_media_type"),
+    (BodyTooLargeError, 413, "body_too_large"),
+    (ComputeTimeoutError, 503, "timeout"),
+    (WorkerCrashedError, 503, "worker_crashed"),
+    (UnauthorizedError, 401, "unauthorized"),
+    (ForbiddenError, 403, "forbidden"),
+    (PreconditionRequiredError, 428, "precondition_required"),
+    (MapNotStoredError, 404, "map_not_found"),
+    (RegionNotStoredError, 404, "region_not_found"),
+    (VersionMismatchError, 412, "version_mismatch"),
+    (RequestValidationError, 422, "request_validation"),
+    (RegionMapError, 422, "regionmap_error"),
+)
+
+_HTTP_TYPES = {400: "bad_request", 401: "unauthorized", 404: "not_found", 405: "method_not_allowed",
+               406: "not_acceptable", 413: "body_too_large", 415: "unsupported_media_type"}
+_RETRY_AFTER_S = "5"
+
+
+def error_status(exc: BaseException) -> tuple[int, str]:
+    """``(status, type)`` of an exception by :data:`ERRORS`; ``(500, "internal_error")`` if none matches."""
+    for cls, status, kind in ERRORS:
+        if isinstance(exc, cls):
+            return status, kind
+    if isinstance(exc, StarletteHTTPException):
+        return exc.status_code, _HTTP_TYPES.get(exc.status_code, "http_error")
+    return 500, "internal_error"
+
+
+def _detail(exc: BaseException) -> str:
+    if isinstance(exc, RequestValidationError):
+        parts = []
+        for e in exc.errors():
+            where = ".".join(str(p) for p in e.get("loc", ()))
+            parts.append(f"{where}: {e.get('msg', 'invalid')}")
+        return "; ".join(parts) or "invalid request"
+    if isinstance(exc, StarletteHTTPException):
+        return str(exc.detail)
+    return str(exc) or type(exc).__name__
+
+
+def error_response(exc: BaseException) -> JSONResponse:
+    """The JSON answer for ``exc``: status and type from :data:`ERRORS`, detail from its message."""
+    status, kind = error_status(exc)
+    headers: dict[str, str] = {}
+    if status == 503:
+        headers["Retry-After"] = _RETRY_AFTER_S
+    if status == 401:
+        headers["WWW-Authenticate"] = "Bearer"
+    if isinstance(exc, StarletteHTTPException) and exc.headers:
+        headers.update(exc.headers)
+    detail = "internal error; the server log has the details" if status == 500 else _detail(exc)
+    return JSONResponse({"type": kind, "detail": detail}, status_code=status, headers=headers)
+
+
+async def _handle(request: Request, exc: Exception) -> JSONResponse:
+    response = error_response(exc)
+    if response.status_code >= 500 and response.status_code != 503:
+        log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
+    return response
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    """Route every exception through :func:`error_response` (FastAPI's own included)."""
+    handlers: dict[Any, Any] = {
+        RegionMapError: _handle,
+        RequestValidationError: _handle,
+        StarletteHTTPException: _handle,
+        Exception: _handle,
+    }
+    for cls, handler in handlers.items():
+        app.add_exception_handler(cls, handler)

@@ -1,0 +1,108 @@
+"""The CPU work of a request, as plain functions of picklable values.
+
+The service runs these in its worker processes (:mod:`service.pool`) and the
+command line runs them in-process. A job carries the map as the bytes the client
+sent, not as a decoded grid: bytes are smaller to pass to a worker, and decoding
+(and JSON parsing) then happens off the event loop too.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import polygons
+from segmentation import LoadParameters, OccupancyGrid, Segmentation, segment
+from segmentation.errors import MapFormatError
+from segmentation.io import grid_from_image, grid_from_occupancy_json
+
+from .params import Options
+
+__all__ = [
+    "MapSource",
+    "Job",
+    "load_grid",
+    "segment_grid",
+    "run_segmentation",
+    "feature_collection",
+    "dump_geojson",
+    "render",
+    "geojson_bytes",
+    "png_bytes",
+    "warm_up",
+]
+
+
+@dataclass(frozen=True)
+class MapSource:
+    """A map as received: image bytes with their load parameters, or OccupancyGrid JSON bytes."""
+
+    kind: Literal["image", "occupancy_json"]
+    data: bytes
+    load: LoadParameters | None = None
+
+
+@dataclass(frozen=True)
+class Job:
+    """One request's work: the map, what to compute, and the service limits."""
+
+    source: MapSource
+    options: Options
+    max_pixels: int
+    max_leaves: int | None = None
+
+
+def load_grid(source: MapSource, *, max_pixels: int) -> OccupancyGrid:
+    """Decode the map of ``source`` (pixel count checked from the header first)."""
+    if source.kind == "image":
+        return grid_from_image(source.data, source.load, max_pixels=max_pixels)
+    try:
+        doc = json.loads(source.data)
+    except (ValueError, RecursionError) as err:  # UnicodeDecodeError is a ValueError
+        raise MapFormatError(f"OccupancyGrid JSON does not parse: {err}") from err
+    return grid_from_occupancy_json(doc, max_pixels=max_pixels)
+
+
+def segment_grid(grid: OccupancyGrid, options: Options, *, max_leaves: int | None = None) -> Segmentation:
+    """Segment ``grid`` with the method and parameters of ``options``."""
+    return segment(grid, method=options.method, max_leaves=max_leaves, **options.params)
+
+
+def run_segmentation(job: Job) -> Segmentation:
+    """Load the job's map and segment it."""
+    grid = load_grid(job.source, max_pixels=job.max_pixels)
+    return segment_grid(grid, job.options, max_leaves=job.max_leaves)
+
+
+def feature_collection(seg: Segmentation, options: Options) -> dict[str, Any]:
+    """The RFC 7946 FeatureCollection of a segmentation, shaped by ``options``."""
+    return polygons.to_feature_collection(
+        seg, frame=options.frame, simplify_m=options.simplify_m, convex_parts=options.convex_parts
+    )
+
+
+def dump_geojson(fc: dict[str, Any]) -> bytes:
+    """Compact UTF-8 GeoJSON text of a FeatureCollection (NaN and infinity refused, as RFC 8259 asks)."""
+    return json.dumps(fc, separators=(",", ":"), allow_nan=False).encode()
+
+
+def render(seg: Segmentation) -> bytes:
+    """The regions of ``seg`` drawn over its map, as PNG bytes."""
+    return bytes(polygons.render_png(seg))
+
+
+def geojson_bytes(job: Job) -> bytes:
+    """The job's regions as GeoJSON text (UTF-8), ready to send."""
+    seg = run_segmentation(job)
+    return dump_geojson(feature_collection(seg, job.options))
+
+
+def png_bytes(job: Job) -> bytes:
+    """The job's regions drawn over the map, as PNG bytes."""
+    return render(run_segmentation(job))
+
+
+def warm_up() -> bool:
+    """Nothing; importing this module in a fresh worker loads numpy, OpenCV and shapely."""
+    return True

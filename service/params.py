@@ -1,0 +1,249 @@
+"""Request parameters as text (query strings, command-line options) into checked values.
+
+The HTTP routes and the command line share this module, so a parameter has one
+spelling, one type, one range and one error message everywhere. Method parameters
+come from the registry (:data:`segmentation.METHODS`) and are checked by
+:meth:`segmentation.Method.resolve`; the output and map-load parameters are declared
+here with the same :class:`segmentation.Param` descriptor.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from segmentation import DEFAULT_METHOD, METHODS, LoadParameters, MapMode, Param, get_method
+from segmentation.errors import MapFormatError, ParameterError
+
+__all__ = [
+    "OUTPUT_PARAMS",
+    "LOAD_PARAMS",
+    "Options",
+    "method_params",
+    "from_text",
+    "parse_options",
+    "parse_load_parameters",
+    "describe_range",
+    "describe_param",
+    "describe_variants",
+]
+
+OUTPUT_PARAMS: tuple[Param, ...] = (
+    Param("frame", str, "map", "coordinates of the GeoJSON: map = metres in the map frame (the YAML's "
+          "origin and resolution applied, as RViz shows it), pixel = image pixels (x right, y down, "
+          "top-left corner 0,0)", choices=("map", "pixel")),
+    Param("simplify_m", float, None, "simplify region outlines by this tolerance (Douglas-Peucker); "
+          "unset keeps the exact cell boundaries", "m", 0.0, 1e6, nullable=True),
+    Param("convex_parts", bool, False,
+          "split every region into convex parts (MultiPolygon of convex pieces)"),
+)
+
+LOAD_PARAMS: tuple[Param, ...] = (
+    Param("resolution", float, 0.05, "map resolution of a bare image (the map_server YAML 'resolution')",
+          "m/pixel", 1e-9, 1e6),
+    Param("origin", str, "0,0,0", "pose x,y,yaw of the lower-left pixel of a bare image (the map_server "
+          "YAML 'origin'), metres, metres, radians"),
+    Param("negate", bool, False, "map_server 'negate': white is occupied instead of free"),
+    Param("occupied_thresh", float, 0.65, "map_server 'occupied_thresh': occupancy above it is occupied",
+          None, 0.0, 1.0),
+    Param("free_thresh", float, 0.196, "map_server 'free_thresh': occupancy below it is free",
+          None, 0.0, 1.0),
+    Param("mode", str, "trinary", "map_server 'mode'", choices=tuple(m.value for m in MapMode)),
+)
+
+_OUTPUT = {p.name: p for p in OUTPUT_PARAMS}
+_LOAD = {p.name: p for p in LOAD_PARAMS}
+_TRUE = ("1", "true", "yes", "on")
+_FALSE = ("0", "false", "no", "off")
+_NULL = ("", "none", "null")
+
+
+@dataclass(frozen=True)
+class Options:
+    """What a request asks for besides the map: the method, its parameters and the output shape."""
+
+    method: str = DEFAULT_METHOD
+    params: dict[str, Any] = field(default_factory=dict)
+    frame: str = "map"
+    simplify_m: float | None = None
+    convex_parts: bool = False
+
+
+def method_params() -> dict[str, list[tuple[Param, list[str]]]]:
+    """Every method parameter by name: its distinct variants, each with the methods using it.
+
+    Methods may share a name with another default, range or meaning
+    (``threshold`` is bits for ``mi``); each such variant is listed once, in registry order.
+    """
+    out: dict[str, list[tuple[Param, list[str]]]] = {}
+    for m in METHODS.values():
+        for p in m.params:
+            variants = out.setdefault(p.name, [])
+            for q, names in variants:
+                if q == p:
+                    names.append(m.name)
+                    break
+            else:
+                variants.append((p, [m.name]))
+    return out
+
+
+def describe_param(p: Param) -> str:
+    """One line for help texts: meaning, unit, accepted values and default."""
+    unit = f" [{p.unit}]" if p.unit else ""
+    default = "unset" if p.default is None else p.default
+    return f"{p.description}{unit}; {describe_range(p)}; default {default}"
+
+
+def describe_variants(variants: list[tuple[Param, list[str]]]) -> str:
+    """:func:`describe_param` of a method parameter, per method where the methods differ."""
+    if len(variants) == 1:
+        p, names = variants[0]
+        note = "" if len(names) == len(METHODS) else f" (method {', '.join(names)})"
+        return describe_param(p) + note
+    return " | ".join(f"{', '.join(names)}: {describe_param(p)}" for p, names in variants)
+
+
+def describe_range(p: Param) -> str:
+    """``"a number in [0.0, 1000000.0] m"``, ``"one of ['map', 'pixel']"``: what ``p`` accepts."""
+    if p.choices is not None:
+        text = f"one of {list(p.choices)}"
+    elif p.kind is bool:
+        text = "true or false"
+    else:
+        kind = {int: "an integer", float: "a number"}.get(p.kind, "a string")
+        lo = "-inf" if p.minimum is None else f"{p.minimum:g}"
+        hi = "inf" if p.maximum is None else f"{p.maximum:g}"
+        text = kind if p.kind is str else f"{kind} in [{lo}, {hi}]"
+        if p.unit and p.kind is not str:
+            text += f" {p.unit}"
+    if p.nullable:
+        text += " (or none)"
+    return text
+
+
+def from_text(p: Param, text: str) -> Any:
+    """The value of parameter ``p`` written as ``text``, checked by :meth:`Param.check`.
+
+    Raises
+    ------
+    ParameterError
+        The text is not of the parameter's type or is out of its range; the message
+        names the parameter and what it accepts.
+    """
+    t = text.strip()
+    if p.nullable and t.lower() in _NULL:
+        return p.check(None)
+    try:
+        if p.kind is bool:
+            if t.lower() not in _TRUE + _FALSE:
+                raise ValueError(t)
+            return t.lower() in _TRUE
+        if p.kind is int:
+            value: Any = int(t)
+        elif p.kind is float:
+            value = float(t)
+        else:
+            value = t
+    except ValueError as err:
+        raise ParameterError(f"{p.name} must be {describe_range(p)}, got {text!r}") from err
+    try:
+        return p.check(value)
+    except ParameterError as err:  # say the whole range, not only the bound that was crossed
+        raise ParameterError(f"{p.name} must be {describe_range(p)}, got {text!r}") from err
+
+
+def _single(items: Iterable[tuple[str, str]]) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for key, value in items:
+        if key in out:
+            raise ParameterError(f"parameter {key!r} is given more than once")
+        out[key] = value
+    return out
+
+
+def parse_options(
+    items: Iterable[tuple[str, str]], *, load_keys_allowed: bool
+) -> tuple[Options, dict[str, str]]:
+    """Split ``(name, text)`` pairs into :class:`Options` and the map-load texts.
+
+    Parameters
+    ----------
+    items : iterable of (str, str)
+        Query parameters or command-line options, by parameter name.
+    load_keys_allowed : bool, keyword-only
+        Whether map-load parameters (``resolution``, ``origin``, ...) may be given:
+        only for a bare image; a map YAML and an OccupancyGrid carry their own.
+
+    Returns
+    -------
+    options : Options
+        The method (default :data:`segmentation.DEFAULT_METHOD`), its resolved parameters
+        (defaults filled in) and the output parameters.
+    load : dict of str to str
+        The map-load parameters as given, for :func:`parse_load_parameters`.
+
+    Raises
+    ------
+    ParameterError
+        An unknown name, a parameter of another method, a repeated name, or a bad
+        value; the message names the parameter and what is accepted.
+    """
+    given = _single(items)
+    method = get_method(given.pop("method", DEFAULT_METHOD).strip())
+    load = {k: given.pop(k) for k in list(given) if k in _LOAD}
+    if load and not load_keys_allowed:
+        raise ParameterError(
+            f"parameter(s) {sorted(load)} apply to a bare image only; a map YAML or an OccupancyGrid "
+            "carries its own resolution, origin and thresholds"
+        )
+    output = {k: from_text(_OUTPUT[k], given.pop(k)) for k in list(given) if k in _OUTPUT}
+    own = {p.name: p for p in method.params}
+    unknown = sorted(k for k in given if k not in own)
+    if unknown:
+        others = method_params()
+        hints = [f"{k!r} belongs to method(s) {[n for _, names in others[k] for n in names]}"
+                 for k in unknown if k in others]
+        accepted = sorted(["method", *own, *_OUTPUT, *(_LOAD if load_keys_allowed else ())])
+        hint = f" ({'; '.join(hints)})" if hints else ""
+        raise ParameterError(
+            f"unknown parameter(s) {unknown} for method {method.name!r}{hint}; accepted: {accepted}"
+        )
+    typed = {k: from_text(own[k], v) for k, v in given.items()}
+    params = method.resolve(typed)
+    defaults = {p.name: p.default for p in OUTPUT_PARAMS}
+    defaults.update(output)
+    return Options(method=method.name, params=params, **defaults), load
+
+
+def _origin(text: str) -> tuple[float, float, float]:
+    parts = text.replace(" ", "").split(",")
+    try:
+        values = tuple(float(v) for v in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ParameterError(f"origin must be three numbers x,y,yaw (metres, metres, radians), got {text!r}")
+    return values[0], values[1], values[2]
+
+
+def parse_load_parameters(load: Mapping[str, str]) -> LoadParameters:
+    """map_server load parameters of a bare image from their texts (unset ones default).
+
+    Raises
+    ------
+    ParameterError
+        A value out of its range or inconsistent (``free_thresh > occupied_thresh``).
+    """
+    values: dict[str, Any] = {}
+    for name, text in load.items():
+        p = _LOAD[name]
+        values[name] = _origin(text) if name == "origin" else from_text(p, text)
+    if "mode" in values:
+        values["mode"] = MapMode(values["mode"])
+    try:
+        return LoadParameters(**values)
+    except MapFormatError as err:  # the user typed these as parameters, not as a map file
+        raise ParameterError(str(err)) from err

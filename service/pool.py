@@ -1,0 +1,144 @@
+"""Worker processes for the CPU work, with a time limit that reclaims a stuck worker.
+
+Why not one ``ProcessPoolExecutor(max_workers=N)``: it cannot stop one running task.
+So each of the N *slots* is its own single-process executor. A request takes a free
+slot, submits its job and waits; if the time limit passes first, that slot's process
+is killed and replaced by a fresh one, and the other requests are not disturbed. The
+event loop only awaits futures, so /healthz answers while maps are being segmented.
+
+Processes are started with ``spawn``: forking a process that runs an event loop and
+threads is unsafe (and deprecated in Python 3.12+).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import multiprocessing
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, TypeVar
+
+from .errors import ComputeTimeoutError, WorkerCrashedError
+from .jobs import warm_up
+
+__all__ = ["WorkerPool"]
+
+log = logging.getLogger("regionmap.service")
+T = TypeVar("T")
+
+
+class _Slot:
+    """One worker process (a single-process executor) and whether it has started."""
+
+    def __init__(self, index: int, context: Any) -> None:
+        self.index = index
+        self.executor = ProcessPoolExecutor(max_workers=1, mp_context=context)
+        self.warm: Future[bool] = self.executor.submit(warm_up)
+
+    def kill(self) -> None:
+        """Stop the process now, whatever it is doing."""
+        kill_workers = getattr(self.executor, "kill_workers", None)  # Python 3.14+
+        if kill_workers is not None:
+            kill_workers()
+        else:
+            # Python 3.11-3.13 have no public way to stop a running task's process
+            for process in list(getattr(self.executor, "_processes", {}).values()):
+                process.kill()
+        self.executor.shutdown(wait=False, cancel_futures=True)
+
+
+class WorkerPool:
+    """``size`` worker processes; :meth:`run` gives a job to a free one under a time limit.
+
+    Create it inside the running event loop (the app's lifespan) and :meth:`close` it there.
+    """
+
+    def __init__(self, size: int, *, start_method: str = "spawn") -> None:
+        if size < 1:
+            raise ValueError(f"a worker pool needs at least one worker, got {size}")
+        self.size = size
+        self._context = multiprocessing.get_context(start_method)
+        self._slots = [_Slot(i, self._context) for i in range(size)]
+        self._free: asyncio.Queue[_Slot] = asyncio.Queue()
+        for slot in self._slots:
+            self._free.put_nowait(slot)
+        self._busy: set[int] = set()
+        self._closed = False
+
+    @property
+    def ready(self) -> bool:
+        """Whether every worker process has started and imported the library."""
+        return not self._closed and all(s.warm.done() and not s.warm.exception() for s in self._slots)
+
+    @property
+    def busy(self) -> int:
+        """Workers handling a request now."""
+        return len(self._busy)
+
+    async def run(self, fn: Callable[[Any], T], arg: Any, *, timeout_s: float) -> T:
+        """``fn(arg)`` in a worker process, within ``timeout_s`` seconds of waiting and working.
+
+        Exceptions raised by ``fn`` are raised here (they are pickled across).
+
+        Raises
+        ------
+        ComputeTimeoutError
+            No worker became free, or the worker did not finish, in time; a worker
+            that did not finish is killed and replaced.
+        WorkerCrashedError
+            The worker process died (it is replaced).
+        """
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        try:
+            slot = await asyncio.wait_for(self._free.get(), timeout_s)
+        except TimeoutError as err:
+            raise ComputeTimeoutError(
+                f"all {self.size} workers stayed busy for the time limit of {timeout_s:g} s; retry later"
+            ) from err
+        future: Future[T] | None = None
+        finished = False
+        self._busy.add(slot.index)
+        try:
+            future = slot.executor.submit(fn, arg)
+            result = await asyncio.wait_for(asyncio.wrap_future(future), max(deadline - loop.time(), 0.0))
+            finished = True
+            return result
+        except TimeoutError as err:
+            raise ComputeTimeoutError(
+                f"the map took longer than the time limit of {timeout_s:g} s; try a larger min_cell_m "
+                "(coarser quadtree) or a smaller map"
+            ) from err
+        except BrokenProcessPool as err:
+            raise WorkerCrashedError(
+                "the worker process died while segmenting this map (out of memory?); retry, or send a "
+                "smaller map"
+            ) from err
+        except BaseException:
+            # an exception raised by fn leaves the worker idle and healthy; a cancelled
+            # request leaves it running a job nobody waits for
+            finished = future is None or future.done()
+            raise
+        finally:
+            self._busy.discard(slot.index)
+            self._release(slot, healthy=finished)
+
+    def _release(self, slot: _Slot, *, healthy: bool) -> None:
+        if self._closed:
+            return
+        if not healthy:
+            log.warning("replacing worker %d (timed out or died)", slot.index)
+            slot.kill()
+            slot = _Slot(slot.index, self._context)
+            self._slots[slot.index] = slot
+        self._free.put_nowait(slot)
+
+    def close(self) -> None:
+        """Stop every worker: idle ones cleanly, busy ones by killing them (their jobs are abandoned)."""
+        self._closed = True
+        for slot in self._slots:
+            if slot.index in self._busy:
+                slot.kill()
+            slot.executor.shutdown(wait=True, cancel_futures=True)

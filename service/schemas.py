@@ -1,0 +1,66 @@
+"""Pydantic models of what the service answers (for validation of our own output and for /docs)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, Field
+
+__all__ = ["ErrorPublic", "ParamPublic", "MethodPublic", "LimitsPublic", "MethodsPublic", "HealthPublic",
+           "ReadyPublic"]
+
+
+class ErrorPublic(BaseModel):
+    """Every error answer."""
+
+    type: str = Field(description="machine-readable kind, e.g. invalid_parameter, map_too_large, timeout")
+    detail: str = Field(description="what was wrong, and what is accepted")
+
+
+class ParamPublic(BaseModel):
+    """A parameter, from :meth:`segmentation.Param.describe`."""
+
+    name: str
+    type: str
+    default: Any
+    description: str
+    unit: str | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: list[str] | None = None
+    nullable: bool = False
+
+
+class MethodPublic(BaseModel):
+    name: str
+    description: str
+    params: list[ParamPublic]
+
+
+class LimitsPublic(BaseModel):
+    max_body_bytes: int = Field(description="largest request body, bytes (413 above)")
+    max_pixels: int = Field(description="largest map, cells (413 above)")
+    max_leaves: int = Field(description="largest quadtree, free leaves (413 above)")
+    request_timeout_s: float = Field(description="time limit per request, seconds (503 after)")
+    workers: int = Field(description="worker processes; each segments one map at a time")
+
+
+class MethodsPublic(BaseModel):
+    default_method: str
+    methods: list[MethodPublic]
+    output_params: list[ParamPublic] = Field(description="query parameters shaping the GeoJSON")
+    load_params: list[ParamPublic] = Field(
+        description="map_server load parameters of a bare image (a map YAML carries its own)"
+    )
+    media_types: list[str] = Field(description="accepted request bodies")
+    limits: LimitsPublic
+
+
+class HealthPublic(BaseModel):
+    status: str
+
+
+class ReadyPublic(BaseModel):
+    status: str = Field(description="ready, or starting while the worker processes start")
+    workers: int
+    busy: int

@@ -1,0 +1,139 @@
+"""Deployment settings: one frozen object, read from ``REGIONMAP_*`` environment variables.
+
+Nothing here runs at import time; :func:`service.app.create_app` calls
+:meth:`Settings.from_env` when it is not handed a ``Settings``. A misspelt variable
+(``REGIONMAP_MAX_PIXEL``) is an error rather than silently ignored.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+__all__ = ["PREFIX", "Settings", "SettingsError"]
+
+PREFIX = "REGIONMAP_"
+
+
+class SettingsError(ValueError):
+    """An environment variable or setting is malformed or out of range; the message names it."""
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What an operator may tune; every field is ``REGIONMAP_<FIELD NAME IN CAPITALS>``.
+
+    Attributes
+    ----------
+    host, port : str, int
+        Where ``regionmap serve`` listens (127.0.0.1:8000; use 0.0.0.0 in a container).
+    max_body_bytes : int
+        Largest request body; larger bodies get 413, counted while streaming.
+    max_pixels : int
+        Largest map, in cells (image pixels or OccupancyGrid width * height), checked
+        from the image header before decoding.
+    max_leaves : int
+        Largest quadtree (free leaves) a map may decompose into (CPU and memory bound).
+    request_timeout_s : float
+        Longest a request may wait for and use a worker; then 503 and the worker is killed.
+    workers : int
+        Worker processes for segmentation (each handles one map at a time).
+    database_url : str or None
+        SQLAlchemy URL, reserved for stored results; validated, not used yet.
+    api_token : str or None
+        When set, /v1 routes need ``Authorization: Bearer <token>``.
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 8000
+    max_body_bytes: int = 64 * 1024 * 1024
+    max_pixels: int = 40_000_000
+    max_leaves: int = 2_000_000
+    request_timeout_s: float = 60.0
+    workers: int = 2
+    database_url: str | None = None
+    api_token: str | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        _check_int("port", self.port, 1, 65535)
+        _check_int("max_body_bytes", self.max_body_bytes, 1024, 2**40)
+        _check_int("max_pixels", self.max_pixels, 1, 2**40)
+        _check_int("max_leaves", self.max_leaves, 1, 2**40)
+        _check_int("workers", self.workers, 1, 256)
+        t = self.request_timeout_s
+        if isinstance(t, bool) or not isinstance(t, int | float) or not (math.isfinite(t) and 0 < t <= 86400):
+            raise SettingsError(
+                f"{PREFIX}REQUEST_TIMEOUT_S must be a number of seconds in (0, 86400], got {t!r}"
+            )
+        if not isinstance(self.host, str) or not self.host.strip():
+            raise SettingsError(f"{PREFIX}HOST must be a host name or address, got {self.host!r}")
+        if self.database_url is not None:
+            _check_database_url(self.database_url)
+        if self.api_token is not None and len(self.api_token) < 16:
+            raise SettingsError(f"{PREFIX}API_TOKEN must be at least 16 characters long (or unset)")
+
+    @classmethod
+    def from_env(cls, environ: Mapping[str, str] | None = None) -> Settings:
+        """Settings from ``REGIONMAP_*`` variables of ``environ`` (default ``os.environ``).
+
+        Empty values count as unset. Raises :class:`SettingsError` naming the variable.
+        """
+        env = os.environ if environ is None else environ
+        known = {f.name: f for f in fields(cls)}
+        given = {k[len(PREFIX):].lower(): v for k, v in env.items() if k.startswith(PREFIX) and v != ""}
+        unknown = sorted(PREFIX + k.upper() for k in given if k not in known)
+        if unknown:
+            accepted = sorted(PREFIX + k.upper() for k in known)
+            raise SettingsError(f"unknown setting(s) {unknown}; accepted: {accepted}")
+        values: dict[str, Any] = {}
+        for name, text in given.items():
+            values[name] = _parse(name, known[name].type, text)
+        return cls(**values)
+
+    def limits(self) -> dict[str, Any]:
+        """The limits a client may see (GET /v1/methods): no host, database or token."""
+        return {
+            "max_body_bytes": self.max_body_bytes,
+            "max_pixels": self.max_pixels,
+            "max_leaves": self.max_leaves,
+            "request_timeout_s": self.request_timeout_s,
+            "workers": self.workers,
+        }
+
+
+def _parse(name: str, annotation: Any, text: str) -> Any:
+    """A setting's value from its environment text, by the field's annotation."""
+    kind = str(annotation)
+    var = PREFIX + name.upper()
+    if kind == "int":
+        try:
+            return int(text.strip())
+        except ValueError as err:
+            raise SettingsError(f"{var} must be an integer, got {text!r}") from err
+    if kind == "float":
+        try:
+            return float(text.strip())
+        except ValueError as err:
+            raise SettingsError(f"{var} must be a number, got {text!r}") from err
+    return text
+
+
+def _check_int(name: str, value: Any, low: int, high: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise SettingsError(f"{PREFIX}{name.upper()} must be an integer in [{low}, {high}], got {value!r}")
+
+
+def _check_database_url(url: str) -> None:
+    from sqlalchemy.engine import make_url
+    from sqlalchemy.exc import ArgumentError
+
+    try:
+        make_url(url)
+    except ArgumentError as err:
+        raise SettingsError(
+            f"{PREFIX}DATABASE_URL is not an SQLAlchemy URL (e.g. sqlite:///regionmap.db, "
+            "postgresql+psycopg://user@host/db)"
+        ) from err
