@@ -80,6 +80,14 @@ FRAMES = [
 ]
 
 
+def test_same_input_same_text():
+    raster = building()
+    grid = grid_for(raster, 0.05, (1.0, 2.0, 0.5))
+    a = json.dumps(to_feature_collection(raster, grid, convex_parts=True, simplify_m=0.1))
+    b = json.dumps(to_feature_collection(raster.copy(), grid, convex_parts=True, simplify_m=0.1))
+    assert a == b
+
+
 def test_structure_and_json_serialisable():
     raster = building()
     grid = grid_for(raster)

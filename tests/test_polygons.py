@@ -359,3 +359,17 @@ def test_argument_errors(kwargs, raster, match):
 def test_options_are_keyword_only():
     with pytest.raises(TypeError):
         region_shapes(RASTER, grid_for(RASTER), "map")  # type: ignore[misc]
+
+
+@settings(max_examples=100, deadline=None)
+@given(raster=label_rasters, tol_cells=st.floats(0.5, 6.0))
+def test_simplified_coverage_generated(raster, tol_cells):
+    # Random rasters are full of corner contacts (pinches): the coverage must stay valid.
+    grid = grid_for(raster, 1.0)
+    s = region_shapes(raster, grid, simplify_m=tol_cells, frame="pixel")
+    assert shapely.is_valid(s.geoms).all() and not shapely.is_empty(s.geoms).any()
+    total = shapely.area(s.geoms).sum()
+    if len(s):
+        assert overlap_area(s.geoms) <= 1e-9 * total
+        inner = region_shapes(raster, grid, simplify_m=tol_cells, simplify_boundary=False, frame="pixel")
+        assert math.isclose(shapely.union_all(inner.geoms).area, (raster > 0).sum(), rel_tol=1e-9)
