@@ -37,7 +37,7 @@ OUTPUT_PARAMS: tuple[Param, ...] = (
     Param("simplify_m", float, None, "simplify region outlines by this tolerance (Douglas-Peucker); "
           "unset keeps the exact cell boundaries", "m", 0.0, 1e6, nullable=True),
     Param("convex_parts", bool, False,
-          "split every region into convex parts (MultiPolygon of convex pieces)"),
+          "also give each region's convex parts (rectangles), as properties.convex_parts (a MultiPolygon)"),
 )
 
 LOAD_PARAMS: tuple[Param, ...] = (

@@ -77,8 +77,8 @@ class WorkerPool:
         """Workers handling a request now."""
         return len(self._busy)
 
-    async def run(self, fn: Callable[[Any], T], arg: Any, *, timeout_s: float) -> T:
-        """``fn(arg)`` in a worker process, within ``timeout_s`` seconds of waiting and working.
+    async def run(self, fn: Callable[..., T], *args: Any, timeout_s: float) -> T:
+        """``fn(*args)`` in a worker process, within ``timeout_s`` seconds of waiting and working.
 
         Exceptions raised by ``fn`` are raised here (they are pickled across).
 
@@ -102,7 +102,7 @@ class WorkerPool:
         finished = False
         self._busy.add(slot.index)
         try:
-            future = slot.executor.submit(fn, arg)
+            future = slot.executor.submit(fn, *args)
             result = await asyncio.wait_for(asyncio.wrap_future(future), max(deadline - loop.time(), 0.0))
             finished = True
             return result

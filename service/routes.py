@@ -108,7 +108,8 @@ async def render_map(request: Request, state: StateDep, pool: PoolDep) -> Respon
     return Response(body, media_type="image/png")
 
 
-@v1_router.get("/methods", summary="Methods, parameters and limits", response_model=MethodsPublic)
+@v1_router.get("/methods", summary="Methods, parameters and limits", response_model=MethodsPublic,
+               response_model_exclude_unset=True)  # a parameter without a unit has no "unit" key
 def list_methods(state: StateDep) -> dict[str, Any]:
     """Every method with its parameters (default, unit, range), the output and load
     parameters, the accepted media types and this server's limits."""
