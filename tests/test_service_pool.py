@@ -1,0 +1,97 @@
+"""The worker pool: results and exceptions come back, a stuck worker is killed, a dead one replaced."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import time
+from collections.abc import Awaitable, Callable
+from functools import partial
+from typing import Any
+
+import pytest
+
+from segmentation.errors import MapFormatError
+from service.errors import ComputeTimeoutError, WorkerCrashedError
+from service.jobs import MapSource, load_grid
+from service.pool import WorkerPool
+
+
+def with_pool(size: int, body: Callable[[WorkerPool], Awaitable[Any]]) -> Any:
+    async def main() -> Any:
+        pool = WorkerPool(size)
+        try:
+            return await body(pool)
+        finally:
+            pool.close()
+
+    return asyncio.run(main())
+
+
+def test_result_comes_from_another_process() -> None:
+    async def body(pool: WorkerPool) -> int:
+        return await pool.run(os.getpid, timeout_s=60)
+
+    assert with_pool(1, body) != os.getpid()
+
+
+def test_exceptions_cross_over_and_the_worker_stays() -> None:
+    async def body(pool: WorkerPool) -> tuple[int, int]:
+        first = await pool.run(os.getpid, timeout_s=60)
+        with pytest.raises(MapFormatError, match="does not parse"):
+            await pool.run(partial(load_grid, max_pixels=10), MapSource("occupancy_json", b"{"), timeout_s=60)
+        return first, await pool.run(os.getpid, timeout_s=60)
+
+    first, second = with_pool(1, body)
+    assert first == second
+
+
+def test_timeout_kills_and_replaces_the_worker() -> None:
+    async def body(pool: WorkerPool) -> tuple[int, int, float]:
+        first = await pool.run(os.getpid, timeout_s=60)
+        t0 = time.monotonic()
+        with pytest.raises(ComputeTimeoutError, match="time limit"):
+            await pool.run(time.sleep, 30, timeout_s=0.5)
+        waited = time.monotonic() - t0
+        return first, await pool.run(os.getpid, timeout_s=60), waited
+
+    first, second, waited = with_pool(1, body)
+    assert first != second, "the stuck worker must be replaced"
+    assert waited < 5
+
+
+def test_queued_request_times_out_when_all_workers_are_busy() -> None:
+    async def body(pool: WorkerPool) -> None:
+        await pool.run(os.getpid, timeout_s=60)
+        busy = asyncio.create_task(pool.run(time.sleep, 2, timeout_s=60))
+        await asyncio.sleep(0.1)
+        assert pool.busy == 1
+        with pytest.raises(ComputeTimeoutError, match="busy"):
+            await pool.run(os.getpid, timeout_s=0.2)
+        await busy
+
+    with_pool(1, body)
+
+
+def test_dead_worker_is_reported_and_replaced() -> None:
+    async def body(pool: WorkerPool) -> int:
+        with pytest.raises(WorkerCrashedError, match="died"):
+            await pool.run(os._exit, 3, timeout_s=60)
+        return await pool.run(os.getpid, timeout_s=60)
+
+    assert with_pool(1, body) > 0
+
+
+def test_workers_run_side_by_side() -> None:
+    async def body(pool: WorkerPool) -> float:
+        await asyncio.gather(*(pool.run(os.getpid, timeout_s=60) for _ in range(2)))  # started
+        t0 = time.monotonic()
+        await asyncio.gather(*(pool.run(time.sleep, 1, timeout_s=60) for _ in range(2)))
+        return time.monotonic() - t0
+
+    assert with_pool(2, body) < 1.9
+
+
+def test_size_must_be_positive() -> None:
+    with pytest.raises(ValueError, match="at least one"):
+        WorkerPool(0)

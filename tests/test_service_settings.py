@@ -1,0 +1,75 @@
+"""Settings from REGIONMAP_* variables: defaults, parsing, and errors that name the variable."""
+
+from __future__ import annotations
+
+import pytest
+
+from service.settings import Settings, SettingsError
+
+
+def test_defaults() -> None:
+    s = Settings.from_env({})
+    assert (s.host, s.port, s.workers) == ("127.0.0.1", 8000, 2)
+    assert s.max_body_bytes == 64 * 1024 * 1024
+    assert (s.max_pixels, s.max_leaves, s.request_timeout_s) == (40_000_000, 2_000_000, 60.0)
+    assert s.database_url is None and s.api_token is None
+
+
+@pytest.mark.parametrize(
+    ("env", "field", "value"),
+    [
+        ({"REGIONMAP_HOST": "0.0.0.0"}, "host", "0.0.0.0"),
+        ({"REGIONMAP_PORT": "9000"}, "port", 9000),
+        ({"REGIONMAP_MAX_BODY_BYTES": "1048576"}, "max_body_bytes", 1 << 20),
+        ({"REGIONMAP_MAX_PIXELS": "1_000_000"}, "max_pixels", 1_000_000),  # underscores allowed
+        ({"REGIONMAP_MAX_LEAVES": " 5000 "}, "max_leaves", 5000),  # blanks around are fine
+        ({"REGIONMAP_REQUEST_TIMEOUT_S": "2.5"}, "request_timeout_s", 2.5),
+        ({"REGIONMAP_WORKERS": "4"}, "workers", 4),
+        ({"REGIONMAP_DATABASE_URL": "sqlite:///x.db"}, "database_url", "sqlite:///x.db"),
+        ({"REGIONMAP_API_TOKEN": "0123456789abcdef"}, "api_token", "0123456789abcdef"),
+        ({"REGIONMAP_PORT": ""}, "port", 8000),  # empty counts as unset
+        ({"OTHER_PORT": "1"}, "port", 8000),  # other prefixes are not ours
+    ],
+)
+def test_each_variable(env: dict[str, str], field: str, value: object) -> None:
+    assert getattr(Settings.from_env(env), field) == value
+
+
+@pytest.mark.parametrize(
+    ("env", "match"),
+    [
+        ({"REGIONMAP_PORT": "http"}, "REGIONMAP_PORT must be an integer"),
+        ({"REGIONMAP_PORT": "70000"}, r"REGIONMAP_PORT must be an integer in \[1, 65535\]"),
+        ({"REGIONMAP_WORKERS": "0"}, "REGIONMAP_WORKERS"),
+        ({"REGIONMAP_MAX_BODY_BYTES": "10"}, "REGIONMAP_MAX_BODY_BYTES"),
+        ({"REGIONMAP_MAX_PIXELS": "-1"}, "REGIONMAP_MAX_PIXELS"),
+        ({"REGIONMAP_REQUEST_TIMEOUT_S": "soon"}, "REGIONMAP_REQUEST_TIMEOUT_S must be a number"),
+        ({"REGIONMAP_REQUEST_TIMEOUT_S": "0"}, "REGIONMAP_REQUEST_TIMEOUT_S"),
+        ({"REGIONMAP_REQUEST_TIMEOUT_S": "inf"}, "REGIONMAP_REQUEST_TIMEOUT_S"),
+        ({"REGIONMAP_HOST": "  "}, "REGIONMAP_HOST"),
+        ({"REGIONMAP_DATABASE_URL": "not a url"}, "REGIONMAP_DATABASE_URL"),
+        ({"REGIONMAP_API_TOKEN": "short"}, "REGIONMAP_API_TOKEN must be at least 16"),
+        ({"REGIONMAP_MAX_PIXEL": "5"}, r"unknown setting\(s\) \['REGIONMAP_MAX_PIXEL'\]"),  # a typo
+    ],
+)
+def test_bad_values_name_the_variable(env: dict[str, str], match: str) -> None:
+    with pytest.raises(SettingsError, match=match):
+        Settings.from_env(env)
+
+
+def test_settings_are_frozen_and_hide_the_token() -> None:
+    s = Settings(api_token="0123456789abcdef")
+    with pytest.raises(AttributeError):
+        s.port = 1  # type: ignore[misc]
+    assert "0123456789abcdef" not in repr(s)
+    assert "api_token" not in s.limits() and "database_url" not in s.limits()
+
+
+def test_create_app_reads_the_environment_when_called(monkeypatch: pytest.MonkeyPatch) -> None:
+    from service.app import create_app
+
+    monkeypatch.setenv("REGIONMAP_MAX_PIXELS", "1234")
+    assert create_app().state.regionmap.settings.max_pixels == 1234
+    monkeypatch.setenv("REGIONMAP_MAX_PIXELS", "many")
+    with pytest.raises(SettingsError, match="REGIONMAP_MAX_PIXELS"):
+        create_app()
