@@ -1,0 +1,221 @@
+"""End to end: ``regionmap serve`` in its own process on a free loopback port, spoken to over HTTP.
+
+Every sample map goes in as a curl user would send it (multipart YAML + PGM); the
+answers are checked as GeoJSON. Also: /healthz keeps answering while a 25-megapixel map
+is segmented, a body over the limit is refused while it is still streaming in, and the
+server stops cleanly on SIGTERM.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.e2e
+
+SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+NAMES = ["floorplan", "floorplan_clutter", "extreme", "island", "office_1000"]
+MAX_BODY = 48 << 20
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Server:
+    def __init__(self, port: int, proc: subprocess.Popen[bytes], log: Path) -> None:
+        self.port, self.proc, self.log = port, proc, log
+        self.url = f"http://127.0.0.1:{port}"
+
+    def logs(self) -> str:
+        return self.log.read_text(errors="replace")
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    port = free_port()
+    log = tmp_path_factory.mktemp("e2e") / "server.log"
+    env = {**os.environ, "REGIONMAP_MAX_BODY_BYTES": str(MAX_BODY), "REGIONMAP_WORKERS": "2",
+           "REGIONMAP_DATABASE_URL": f"sqlite:///{log.parent / 'maps.db'}"}
+    with log.open("wb") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
+                                 "--log-level", "warning"], stdout=out, stderr=subprocess.STDOUT, env=env)
+    srv = Server(port, proc, log)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            assert proc.poll() is None, f"server exited early:\n{srv.logs()}"
+            try:
+                if httpx.get(f"{srv.url}/readyz", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            assert time.monotonic() < deadline, f"server not ready in 60 s:\n{srv.logs()}"
+            time.sleep(0.1)
+        yield srv
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+
+
+def post_sample(url: str, name: str, query: str = "", **kw: Any) -> httpx.Response:
+    files = {"yaml": (f"{name}.yaml", (SAMPLES / f"{name}.yaml").read_bytes(), "application/yaml"),
+             "image": (f"{name}.pgm", (SAMPLES / f"{name}.pgm").read_bytes(), "image/x-portable-graymap")}
+    return httpx.post(f"{url}/v1/segment{query}", files=files, timeout=60, **kw)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_each_sample_map_gives_regions(server: Server, name: str) -> None:
+    r = post_sample(server.url, name)
+    assert r.status_code == 200, r.text
+    assert r.headers["content-type"] == "application/geo+json"
+    fc = r.json()
+    assert fc["type"] == "FeatureCollection"
+    found = [f for f in fc["features"] if f["properties"]["kind"] == "region"]
+    assert found, f"{name}: no regions"
+    assert len(found) == fc["regionmap"]["n_regions"]
+    for f in found:
+        assert f["type"] == "Feature"
+        assert f["geometry"]["type"] in ("Polygon", "MultiPolygon")
+        assert f["properties"]["area_m2"] > 0
+        assert isinstance(f["properties"]["id"], int)
+        x0, y0, x1, y1 = f["properties"]["bbox"]
+        assert x0 < x1 and y0 < y1
+    if name == "island":
+        assert len(found) >= 2, "two separate free areas cannot be one region"
+
+
+def test_methods_over_http(server: Server) -> None:
+    body = httpx.get(f"{server.url}/v1/methods", timeout=10).json()
+    assert body["limits"]["max_body_bytes"] == MAX_BODY
+    assert httpx.get(f"{server.url}/docs", timeout=10).status_code == 200
+
+
+def _office_tiled(n: int) -> bytes:
+    raw = (SAMPLES / "office_1000.pgm").read_bytes()
+    tile = np.frombuffer(raw[-1000 * 1000:], np.uint8).reshape(1000, 1000)
+    return f"P5\n{1000 * n} {1000 * n}\n255\n".encode() + np.tile(tile, (n, n)).tobytes()
+
+
+def test_health_answers_while_a_large_map_is_segmented(server: Server) -> None:
+    big = _office_tiled(5)  # 5000 x 5000 cells, seconds of work
+    result: dict[str, Any] = {}
+
+    def post() -> None:
+        result["r"] = httpx.post(f"{server.url}/v1/segment", content=big, timeout=120,
+                                 headers={"content-type": "image/x-portable-graymap"})
+
+    worker = threading.Thread(target=post)
+    worker.start()
+    time.sleep(0.5)
+    latencies = []
+    busy_seen = False
+    while worker.is_alive():
+        t0 = time.monotonic()
+        r = httpx.get(f"{server.url}/healthz", timeout=5)
+        latencies.append(time.monotonic() - t0)
+        assert r.status_code == 200
+        busy_seen = busy_seen or httpx.get(f"{server.url}/readyz", timeout=5).json()["busy"] > 0
+        time.sleep(0.05)
+    worker.join()
+    assert result["r"].status_code == 200, result["r"].text
+    assert busy_seen, "the large map finished before health was probed; make it larger"
+    assert max(latencies) < 0.5, f"/healthz took up to {max(latencies):.2f} s while a map was segmented"
+
+
+def read_answer(s: socket.socket, answer: bytes = b"") -> bytes:
+    """Read an HTTP/1.1 answer (head and Content-Length body) from ``s``."""
+    s.settimeout(5)
+    while b"\r\n\r\n" not in answer or len(answer.split(b"\r\n\r\n", 1)[1]) < _length(answer):
+        part = s.recv(65536)
+        if not part:
+            break
+        answer += part
+    return answer
+
+
+def _length(answer: bytes) -> int:
+    for line in answer.split(b"\r\n\r\n", 1)[0].split(b"\r\n")[1:]:
+        key, _, value = line.partition(b":")
+        if key.strip().lower() == b"content-length":
+            return int(value)
+    return 0
+
+
+def test_body_over_the_limit_is_refused_while_streaming(server: Server) -> None:
+    with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
+        s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: x\r\nContent-Type: image/x-portable-graymap\r\n"
+                  b"Transfer-Encoding: chunked\r\n\r\n")
+        chunk = bytes(1 << 20)
+        sent = 0
+        answer = b""
+        s.settimeout(0.05)
+        while sent < 4 * MAX_BODY and b"\r\n\r\n" not in answer:
+            try:
+                s.sendall(b"%x\r\n" % len(chunk) + chunk + b"\r\n")
+                sent += len(chunk)
+            except OSError:  # the server may close the connection once it has answered
+                pass
+            try:
+                answer += s.recv(65536)
+            except TimeoutError:
+                pass
+            except OSError:
+                break
+        answer = read_answer(s, answer)
+    assert answer.startswith(b"HTTP/1.1 413"), answer[:200]
+    assert sent < 2 * MAX_BODY, f"the answer came only after {sent} bytes"
+    body = answer.split(b"\r\n\r\n", 1)[1]
+    if body:
+        assert b"body_too_large" in body
+
+
+def test_too_long_content_length_is_refused_before_the_body(server: Server) -> None:
+    with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
+        s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\n"
+                  b"Content-Length: %d\r\n\r\n" % (MAX_BODY + 1))
+        answer = read_answer(s)
+    assert answer.startswith(b"HTTP/1.1 413")
+    assert json.loads(answer.split(b"\r\n\r\n", 1)[1])["type"] == "body_too_large"
+
+
+def test_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
+    port = free_port()
+    env = {**os.environ, "REGIONMAP_WORKERS": "1", "REGIONMAP_DATABASE_URL": f"sqlite:///{tmp_path / 'm.db'}"}
+    proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                if httpx.get(f"http://127.0.0.1:{port}/readyz", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            assert time.monotonic() < deadline and proc.poll() is None
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=20)
+        # uvicorn shuts down gracefully, then re-raises the signal it caught: -SIGTERM is a clean stop
+        assert proc.returncode in (0, -signal.SIGTERM), out.decode(errors="replace")
+        assert b"Application shutdown complete" in out and b"Traceback" not in out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
