@@ -1,0 +1,140 @@
+"""The ``regionmap`` console script as a user runs it (the entry point on PATH after pip install -e .)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+EXE = shutil.which("regionmap")  # the tests fail, not skip, without it: the README installs it
+
+
+def run(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+    assert EXE is not None, "regionmap is not on PATH: pip install -e ."
+    return subprocess.run([EXE, *args], capture_output=True, text=True, cwd=cwd, timeout=timeout, check=False)
+
+
+def test_segment_yaml_writes_geojson_and_png(tmp_path: Path) -> None:
+    out, png = tmp_path / "out.geojson", tmp_path / "out.png"
+    r = run("segment", str(SAMPLES / "floorplan.yaml"), "-o", str(out), "--png", str(png))
+    assert r.returncode == 0, r.stderr
+    fc = json.loads(out.read_text())
+    assert fc["type"] == "FeatureCollection"
+    assert fc["regionmap"]["n_regions"] >= 2
+    assert png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+    assert "regions" in r.stderr and r.stderr.count("\n") == 1  # one summary line
+
+
+def test_segment_to_stdout_with_parameters() -> None:
+    r = run("segment", str(SAMPLES / "island.yaml"), "--method", "spectral", "--k", "3", "--frame", "pixel")
+    assert r.returncode == 0, r.stderr
+    fc = json.loads(r.stdout)
+    assert fc["regionmap"]["method"] == "spectral" and fc["regionmap"]["frame"] == "pixel"
+
+
+def test_bare_image_with_load_options(tmp_path: Path) -> None:
+    out = tmp_path / "bare.geojson"
+    r = run("segment", str(SAMPLES / "floorplan.pgm"), "--resolution", "0.05", "--origin=-1,-1,0",
+            "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(out.read_text())["regionmap"]["origin"] == [-1.0, -1.0, 0.0]
+
+
+def test_occupancy_grid_json(tmp_path: Path) -> None:
+    doc = {"info": {"resolution": 0.1, "width": 40, "height": 20,
+                    "origin": {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"w": 1}}},
+           "data": ([100] + [0] * 38 + [100]) * 20}
+    path = tmp_path / "map.json"
+    path.write_text(json.dumps(doc))
+    r = run("segment", str(path), "-o", str(tmp_path / "o.geojson"))
+    assert r.returncode == 0, r.stderr
+
+
+def test_render(tmp_path: Path) -> None:
+    out = tmp_path / "r.png"
+    r = run("render", str(SAMPLES / "extreme.yaml"), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["segment", "missing.yaml"], "not found: missing.yaml"),
+        (["segment", "{samples}/floorplan.yaml", "--threshold", "abc"], "threshold must be a number"),
+        (["segment", "{samples}/floorplan.yaml", "--method", "nope"], "unknown method 'nope'"),
+        (["segment", "{samples}/floorplan.yaml", "--resolution", "0.1"], "bare image only"),
+        (["segment", "{samples}/floorplan.yaml", "--k", "3"], "'k' belongs to method(s) ['spectral']"),
+        (["segment", "{samples}/generate.py"], "unknown map file type '.py'"),
+        (["segment", "{samples}/floorplan.pgm", "--origin=1,2"], "origin must be three numbers"),
+        (["render", "{samples}/floorplan.yaml", "-o", "/nonexistent-dir/x.png"], "cannot write"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_1(args: list[str], message: str) -> None:
+    r = run(*(a.format(samples=SAMPLES) for a in args))
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert r.stderr.startswith("regionmap: error: ") and r.stderr.count("\n") == 1, r.stderr
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_bad_command_line_is_exit_2() -> None:
+    r = run("segment", str(SAMPLES / "floorplan.yaml"), "--no-such-option")
+    assert r.returncode == 2 and "unrecognized arguments" in r.stderr
+
+
+def test_help_speaks_ros() -> None:
+    top = run("--help").stdout
+    assert "map_server" in top and "nav_msgs/OccupancyGrid" in top
+    seg = run("segment", "--help").stdout
+    assert "map_server" in seg and "OccupancyGrid" in seg
+    assert "--min-cell-m" in seg and "--threshold" in seg and "--simplify-m" in seg
+    assert "--sample" in run("serve", "--help").stdout
+
+
+def test_serve_sample_prints_where_to_look(tmp_path: Path) -> None:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "REGIONMAP_WORKERS": "1", "REGIONMAP_DATABASE_URL": f"sqlite:///{tmp_path / 'm.db'}"}
+    assert EXE is not None
+    proc = subprocess.Popen([EXE, "serve", "--sample", "--port", str(port)], stderr=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, text=True, env=env)
+    try:
+        assert proc.stderr is not None
+        lines = []
+        deadline = time.monotonic() + 30
+        while not any("/v1/render" in line for line in lines):
+            assert time.monotonic() < deadline, lines
+            lines.append(proc.stderr.readline())
+        text = "".join(lines)
+        assert f"http://127.0.0.1:{port}/docs" in text
+        curl = next(line.strip() for line in lines
+                    if line.strip().startswith("curl") and "/v1/segment" in line)
+        yaml_path = curl.split("yaml=@")[1].split()[0]
+        assert Path(yaml_path).is_file() and yaml_path.endswith("floorplan.yaml")
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(10)
+        if proc.stderr is not None:
+            proc.stderr.close()
+
+
+def test_module_entry_point_matches() -> None:
+    r = subprocess.run([sys.executable, "-m", "service.cli", "--help"], capture_output=True, text=True,
+                       check=False)
+    assert r.returncode == 0 and "regionmap" in r.stdout
