@@ -176,17 +176,32 @@ def carry_over(
         if of_old > 0.5 or of_new > 0.5:
             wanted[a] = Move(a, b, n, of_old, of_new)
         else:
-            drops.append(Drop(a, "no new region overlaps more than half of it or is more than half "
-                              "covered by it", b, of_old, of_new))
+            drops.append(
+                Drop(
+                    a,
+                    "no new region overlaps more than half of it or is more than half covered by it",
+                    b,
+                    of_old,
+                    of_new,
+                )
+            )
     winner: dict[int, Move] = {}
     for m in sorted(wanted.values(), key=lambda m: (-m.cells, m.old)):
         if m.new in winner:
-            drops.append(Drop(m.old, f"conflict: new region {m.new} took the name of old region "
-                              f"{winner[m.new].old}", m.new, m.of_old, m.of_new))
+            drops.append(
+                Drop(
+                    m.old,
+                    f"conflict: new region {m.new} took the name of old region {winner[m.new].old}",
+                    m.new,
+                    m.of_old,
+                    m.of_new,
+                )
+            )
         else:
             winner[m.new] = m
-    return CarryOver(tuple(sorted(winner.values(), key=lambda m: m.old)),
-                     tuple(sorted(drops, key=lambda d: d.old)))
+    return CarryOver(
+        tuple(sorted(winner.values(), key=lambda m: m.old)), tuple(sorted(drops, key=lambda d: d.old))
+    )
 
 
 @dataclass(frozen=True)

@@ -32,6 +32,7 @@ from segmentation.raster import fill_free
 
 __all__ = ["merge_regions", "split_region"]
 
+
 def _check_index(seg: Segmentation, index: int) -> int:
     if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < seg.n_regions:
         raise ParameterError(f"region index {index!r} does not exist; indices are 0..{seg.n_regions - 1}")
@@ -44,8 +45,9 @@ def _relabel(seg: Segmentation, leaf_tmp: NDArray[np.int64], raster_tmp: NDArray
     lut = np.zeros(int(leaf_tmp.max()) + 2, np.int32)
     lut[leaf_tmp + 1] = leaf_labels + 1
     raster = lut[raster_tmp].astype(np.int32)
-    return dataclasses.replace(seg, leaf_labels=leaf_labels, label_raster=raster,
-                               n_regions=int(leaf_labels.max()) + 1, timings={})
+    return dataclasses.replace(
+        seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=int(leaf_labels.max()) + 1, timings={}
+    )
 
 
 def merge_regions(seg: Segmentation, indices: Sequence[int]) -> Segmentation:
@@ -72,7 +74,9 @@ def merge_regions(seg: Segmentation, indices: Sequence[int]) -> Segmentation:
     return _relabel(seg, tmp, rtarget[seg.label_raster])
 
 
-def _inside(seg: Segmentation, index: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+def _inside(
+    seg: Segmentation, index: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
     """Leaves of a region, and its internal tree edges in local leaf numbering with their weights."""
     if seg.tree is None:
         raise ParameterError(f"method {seg.method!r} has no tree to split along; re-segment with 'mi'")
@@ -120,8 +124,9 @@ def _components(n: int, edges: NDArray[np.int64]) -> NDArray[np.int64]:
     return connected_components(g, directed=False)[1].astype(np.int64)
 
 
-def _weakest_links(edges: NDArray[np.int64], weights: NDArray[np.float64], area: NDArray[np.float64],
-                   min_area: float) -> NDArray[np.int64]:
+def _weakest_links(
+    edges: NDArray[np.int64], weights: NDArray[np.float64], area: NDArray[np.float64], min_area: float
+) -> NDArray[np.int64]:
     """Parts left by removing the lightest tree edges one at a time until two parts reach ``min_area``.
 
     Runs backwards, Kruskal-like: adding the edges heaviest first, the last state that
@@ -144,11 +149,16 @@ def _weakest_links(edges: NDArray[np.int64], weights: NDArray[np.float64], area:
     return _components(len(area), edges[order[:best]])
 
 
-def _absorb(edges: NDArray[np.int64], weights: NDArray[np.float64], part: NDArray[np.int64],
-            area: NDArray[np.float64], min_area: float) -> NDArray[np.int64]:
+def _absorb(
+    edges: NDArray[np.int64],
+    weights: NDArray[np.float64],
+    part: NDArray[np.int64],
+    area: NDArray[np.float64],
+    min_area: float,
+) -> NDArray[np.int64]:
     """Join the small parts to a large one along the strongest tree links, never two large parts."""
     n = int(part.max()) + 1
-    uf = _UnionFind(np.bincount(part, weights=area, minlength=n), min_area)
+    uf = _UnionFind(np.bincount(part, weights=area, minlength=n).astype(np.float64), min_area)
     for e in _descending(weights).tolist():
         a, b = uf.find(int(part[edges[e, 0]])), uf.find(int(part[edges[e, 1]]))
         if a != b and not (uf.large(a) and uf.large(b)):
@@ -158,7 +168,9 @@ def _absorb(edges: NDArray[np.int64], weights: NDArray[np.float64], part: NDArra
     return uf.labels()[part]
 
 
-def _paint(seg: Segmentation, index: int, leaves: NDArray[np.int64], part: NDArray[np.int64]) -> NDArray[np.int32]:
+def _paint(
+    seg: Segmentation, index: int, leaves: NDArray[np.int64], part: NDArray[np.int64]
+) -> NDArray[np.int32]:
     """Raster of the region's cells labelled ``part + 1`` (0 elsewhere), mixed cells filled geodesically."""
     mask = seg.label_raster == index + 1
     out = np.zeros(seg.label_raster.shape, np.int32)
@@ -183,8 +195,9 @@ def _boundaries(raster: NDArray[np.int32], n: int, resolution: float) -> sp.csr_
     b = np.concatenate([p[1].ravel() for p in pairs]).astype(np.int64)
     keep = (a > 0) & (b > 0) & (a != b)
     a, b = a[keep] - 1, b[keep] - 1
-    m = sp.coo_array((np.full(2 * len(a), resolution), (np.concatenate([a, b]), np.concatenate([b, a]))),
-                     shape=(n, n)).tocsr()
+    m = sp.coo_array(
+        (np.full(2 * len(a), resolution), (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n)
+    ).tocsr()
     m.sum_duplicates()
     return m
 
@@ -226,11 +239,14 @@ def split_region(seg: Segmentation, index: int, *, min_region_m2: float | None =
     n_parts = int(part.max()) + 1
     res = seg.grid.resolution
     area = np.bincount(raster.ravel(), minlength=n_parts + 1)[1:].astype(np.float64) * res * res
-    joined = merge_small_regions(np.arange(n_parts, dtype=np.int64), area, _boundaries(raster, n_parts, res),
-                                 min_area)
+    joined = merge_small_regions(
+        np.arange(n_parts, dtype=np.int64), area, _boundaries(raster, n_parts, res), min_area
+    )
     if int(joined.max()) == 0:
-        raise ParameterError(f"region {index} has no link in its tree that leaves two parts of at least "
-                             f"{min_area:g} m^2; pass a smaller min_region_m2, or merge and re-segment")
+        raise ParameterError(
+            f"region {index} has no link in its tree that leaves two parts of at least "
+            f"{min_area:g} m^2; pass a smaller min_region_m2, or merge and re-segment"
+        )
     part = joined[part]
     # part 0 keeps the region's index; the others become new regions past the end
     new_id = np.where(part == 0, index, seg.n_regions + part - 1)

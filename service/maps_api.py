@@ -114,8 +114,9 @@ def _if_match(request: Request, info: MapInfo, *, required: bool) -> int:
     if header is None:
         if required:
             raise PreconditionRequiredError(
-                f"send If-Match with the map's ETag (now \"{current}\", from GET /v1/maps/{{id}} or "
-                "/regions), or If-Match: * to write whatever the version")
+                f'send If-Match with the map\'s ETag (now "{current}", from GET /v1/maps/{{id}} or '
+                "/regions), or If-Match: * to write whatever the version"
+            )
         return current
     values = [v.strip() for v in header.split(",") if v.strip()]
     if "*" in values:
@@ -177,10 +178,22 @@ def _text_field(value: str | None, what: str, *, required: bool) -> str | None:
 def _public(info: MapInfo) -> dict[str, Any]:
     base = f"/v1/maps/{info.id}"
     return {
-        "id": info.id, "name": info.name, "robot_id": info.robot_id, "created_at": info.created_at,
-        "updated_at": info.updated_at, "version": info.version, "revision": info.revision, "width": info.width,
-        "height": info.height, "resolution": info.resolution, "origin": list(info.origin), "source": info.source,
-        "method": info.method, "params": info.params, "n_regions": info.n_regions, "n_named": info.n_named,
+        "id": info.id,
+        "name": info.name,
+        "robot_id": info.robot_id,
+        "created_at": info.created_at,
+        "updated_at": info.updated_at,
+        "version": info.version,
+        "revision": info.revision,
+        "width": info.width,
+        "height": info.height,
+        "resolution": info.resolution,
+        "origin": list(info.origin),
+        "source": info.source,
+        "method": info.method,
+        "params": info.params,
+        "n_regions": info.n_regions,
+        "n_named": info.n_named,
         "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png"},
     }
 
@@ -199,8 +212,12 @@ class _Shapes:
                 if key in self._items:
                     self._items.move_to_end(key)
                     return self._items[key]
-        fc = polygons.to_feature_collection(seg, frame=options["frame"], simplify_m=options["simplify_m"],
-                                            convex_parts=options["convex_parts"])
+        fc = polygons.to_feature_collection(
+            seg,
+            frame=options["frame"],
+            simplify_m=options["simplify_m"],
+            convex_parts=options["convex_parts"],
+        )
         if key is not None:
             with self._lock:
                 self._items[key] = fc
@@ -223,8 +240,13 @@ def _named_fc(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any
         props = dict(f["properties"])
         if props.get("kind") == "region":
             r = by_label[label_of[props["id"]]]
-            props.update(id=r.region_id, region_id=r.region_id, name=r.name, category=r.category,
-                         neighbours=sorted(rid[n] for n in props.get("neighbours", [])))
+            props.update(
+                id=r.region_id,
+                region_id=r.region_id,
+                name=r.name,
+                category=r.category,
+                neighbours=sorted(rid[n] for n in props.get("neighbours", [])),
+            )
             features.append({**f, "id": f"region-{r.region_id}", "properties": props})
         elif props.get("kind") == "passage":
             a, b = sorted(rid[p] for p in props["regions"])
@@ -233,8 +255,9 @@ def _named_fc(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any
         else:
             features.append(f)
     info = dict(fc["regionmap"])
-    info["region_ids_by_label"] = [by_label[lab].region_id if lab in by_label else None
-                                   for lab in range(1, len(pids) + 1)]
+    info["region_ids_by_label"] = [
+        by_label[lab].region_id if lab in by_label else None for lab in range(1, len(pids) + 1)
+    ]
     info.update(meta, categories=list(CATEGORIES))
     return {**fc, "features": features, "regionmap": info}
 
@@ -250,31 +273,71 @@ def _report(plan: Plan) -> dict[str, Any]:
     new_id = {r.label: r.region_id for r in plan.regions}
     return {
         "kept": [{"region_id": r.region_id, "name": r.name, "category": r.category} for r in plan.kept],
-        "moved": [{"name": a.name, "category": a.category, "from_region": a.region_id, "to_region": b.region_id,
-                   "overlap_of_old": round(m.of_old, 4), "overlap_of_new": round(m.of_new, 4)}
-                  for a, b, m in plan.moved],
-        "dropped": [{"name": r.name, "category": r.category, "from_region": r.region_id, "reason": d.reason,
-                     "best_region": new_id.get(d.best) if d.best is not None else None,
-                     "overlap_of_old": round(d.of_old, 4), "overlap_of_new": round(d.of_new, 4)}
-                    for r, d in plan.dropped],
+        "moved": [
+            {
+                "name": a.name,
+                "category": a.category,
+                "from_region": a.region_id,
+                "to_region": b.region_id,
+                "overlap_of_old": round(m.of_old, 4),
+                "overlap_of_new": round(m.of_new, 4),
+            }
+            for a, b, m in plan.moved
+        ],
+        "dropped": [
+            {
+                "name": r.name,
+                "category": r.category,
+                "from_region": r.region_id,
+                "reason": d.reason,
+                "best_region": new_id.get(d.best) if d.best is not None else None,
+                "overlap_of_old": round(d.of_old, 4),
+                "overlap_of_new": round(d.of_new, 4),
+            }
+            for r, d in plan.dropped
+        ],
     }
 
 
-def _apply(store: Store, lab: Labelling, new: Segmentation, *, reason: str, expected: int, dry_run: bool = False,
-           options: dict[str, Any] | None = None) -> dict[str, Any]:
+def _apply(
+    store: Store,
+    lab: Labelling,
+    new: Segmentation,
+    *,
+    reason: str,
+    expected: int,
+    dry_run: bool = False,
+    options: dict[str, Any] | None = None,
+) -> dict[str, Any]:
     """Carry the names onto ``new``, store it (unless a dry run), and answer the report."""
     old_regions = [r.as_region() for r in lab.regions]
-    plan = plan_regions(old_regions, lab.segmentation.label_raster, new.label_raster,
-                        next_region_id=lab.map.next_region_id)
+    plan = plan_regions(
+        old_regions, lab.segmentation.label_raster, new.label_raster, next_region_id=lab.map.next_region_id
+    )
     old_ids = {r.region_id for r in old_regions}
     created = [r.region_id for r in plan.regions if r.region_id not in old_ids]
     if dry_run:
         fc = _SHAPES.get(None, new, options or _output_options([]))
-        meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision, "dry_run": True}
-        return {"map": None, "names": _report(plan), "created": created,
-                "regions": _named_fc(fc, plan.regions, meta)}
-    info = store.replace_segmentation(lab.map.id, expected_version=expected, reason=reason, segmentation=new,
-                                      regions=plan.regions, next_region_id=plan.next_region_id)
+        meta = {
+            "map_id": lab.map.id,
+            "version": lab.map.version,
+            "revision": lab.map.revision,
+            "dry_run": True,
+        }
+        return {
+            "map": None,
+            "names": _report(plan),
+            "created": created,
+            "regions": _named_fc(fc, plan.regions, meta),
+        }
+    info = store.replace_segmentation(
+        lab.map.id,
+        expected_version=expected,
+        reason=reason,
+        segmentation=new,
+        regions=plan.regions,
+        next_region_id=plan.next_region_id,
+    )
     return {"map": _public(info), "names": _report(plan), "created": created}
 
 
@@ -301,8 +364,13 @@ def list_categories() -> dict[str, Any]:
     return {"categories": list(CATEGORIES)}
 
 
-@maps_router.post("/maps", summary="Store a map and segment it", status_code=201, response_model=MapPublic,
-                  dependencies=_WRITE)
+@maps_router.post(
+    "/maps",
+    summary="Store a map and segment it",
+    status_code=201,
+    response_model=MapPublic,
+    dependencies=_WRITE,
+)
 async def create_map(request: Request, state: StateDep, pool: PoolDep, store: StoreDep) -> JSONResponse:
     """Upload a map exactly as for ``POST /v1/segment`` (multipart YAML + image, a bare PNG/PGM, or
     nav_msgs/OccupancyGrid JSON, with the same query parameters), plus ``name`` (required) and
@@ -313,15 +381,26 @@ async def create_map(request: Request, state: StateDep, pool: PoolDep, store: St
     job = await read_job(rest, state.settings)
     seg = await pool.run(run_segmentation, job, timeout_s=state.settings.request_timeout_s)
     assert name is not None
-    info = await run_in_threadpool(store.create_map, name=name, robot_id=robot_id, segmentation=seg,
-                                   source=media_type(request.headers.get("content-type")))
+    info = await run_in_threadpool(
+        store.create_map,
+        name=name,
+        robot_id=robot_id,
+        segmentation=seg,
+        source=media_type(request.headers.get("content-type")),
+    )
     body = MapPublic.model_validate(_public(info)).model_dump(mode="json")
-    return JSONResponse(body, status_code=201, headers={**_etag(info.version), "Location": f"/v1/maps/{info.id}"})
+    return JSONResponse(
+        body, status_code=201, headers={**_etag(info.version), "Location": f"/v1/maps/{info.id}"}
+    )
 
 
 @maps_router.get("/maps", summary="List stored maps", response_model=MapListPublic)
-def list_maps(store: StoreDep, robot_id: str | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100,
-              offset: Annotated[int, Query(ge=0)] = 0) -> dict[str, Any]:
+def list_maps(
+    store: StoreDep,
+    robot_id: str | None = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0)] = 0,
+) -> dict[str, Any]:
     """Maps by id, optionally only those of one robot/fleet."""
     maps = store.list_maps(robot_id=robot_id, limit=limit, offset=offset)
     return {"maps": [_public(m) for m in maps], "limit": limit, "offset": offset}
@@ -334,37 +413,59 @@ def get_map(map_id: int, store: StoreDep, response: Response) -> dict[str, Any]:
     return _public(info)
 
 
-@maps_router.get("/maps/{map_id}/regions", summary="The regions with their names (GeoJSON)",
-                 response_class=JSONResponse,
-                 responses={200: {"content": {"application/geo+json": {}}}})
+@maps_router.get(
+    "/maps/{map_id}/regions",
+    summary="The regions with their names (GeoJSON)",
+    response_class=JSONResponse,
+    responses={200: {"content": {"application/geo+json": {}}}},
+)
 def get_regions(map_id: int, request: Request, store: StoreDep) -> JSONResponse:
     """The FeatureCollection of ``POST /v1/segment`` with ``name``, ``category`` and the stored
     ``region_id`` in each region's properties. Query: ``frame`` (map | pixel), ``simplify_m``,
     ``convex_parts``. The ETag is the map's version (send it back as If-Match when naming)."""
     options = _output_options(request.query_params.multi_items())
     lab = store.labelling(map_id)
-    return JSONResponse(_labelling_fc(lab, options), media_type="application/geo+json",
-                        headers=_etag(lab.map.version))
+    return JSONResponse(
+        _labelling_fc(lab, options), media_type="application/geo+json", headers=_etag(lab.map.version)
+    )
 
 
-@maps_router.patch("/maps/{map_id}/regions/{region_id}", summary="Name a region",
-                   response_model=RegionUpdatedPublic, dependencies=_WRITE)
-def update_region(map_id: int, region_id: int, body: RegionUpdate, request: Request, store: StoreDep,
-                  response: Response) -> dict[str, Any]:
+@maps_router.patch(
+    "/maps/{map_id}/regions/{region_id}",
+    summary="Name a region",
+    response_model=RegionUpdatedPublic,
+    dependencies=_WRITE,
+)
+def update_region(
+    map_id: int, region_id: int, body: RegionUpdate, request: Request, store: StoreDep, response: Response
+) -> dict[str, Any]:
     """Set the region's ``name`` and/or ``category``. Needs ``If-Match: "<version>"`` (428 without,
     412 when the map changed since)."""
     expected = _if_match(request, store.get_map(map_id), required=True)
     changes = {k: getattr(body, k) for k in body.model_fields_set}
     region, version = store.set_region(map_id, region_id, expected_version=expected, changes=changes)
     response.headers.update(_etag(version))
-    return {"region": {"region_id": region.region_id, "name": region.name, "category": region.category,
-                       "updated_at": region.updated_at}, "version": version}
+    return {
+        "region": {
+            "region_id": region.region_id,
+            "name": region.name,
+            "category": region.category,
+            "updated_at": region.updated_at,
+        },
+        "version": version,
+    }
 
 
-@maps_router.post("/maps/{map_id}/segmentation", summary="Re-segment, carrying names over",
-                  response_model=EditPublic, response_model_exclude_none=True, dependencies=_WRITE)
-async def resegment_map(map_id: int, body: ResegmentRequest, request: Request, state: StateDep, pool: PoolDep,
-                        store: StoreDep) -> dict[str, Any]:
+@maps_router.post(
+    "/maps/{map_id}/segmentation",
+    summary="Re-segment, carrying names over",
+    response_model=EditPublic,
+    response_model_exclude_none=True,
+    dependencies=_WRITE,
+)
+async def resegment_map(
+    map_id: int, body: ResegmentRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> dict[str, Any]:
     """New method or parameters. Only a new ``threshold`` for the same tree method re-cuts the stored
     tree (fast: the page's slider); anything else segments the stored grid again. Each name moves to the
     new region that overlaps its old region most, if that overlap is more than half of either; the
@@ -376,19 +477,33 @@ async def resegment_map(map_id: int, body: ResegmentRequest, request: Request, s
     old = lab.segmentation
     method = body.method or old.method
     spec = get_method(method)
-    keep = {k: v for k, v in old.params.items() if k in {p.name for p in spec.params}} if method == old.method else {}
+    keep = (
+        {k: v for k, v in old.params.items() if k in {p.name for p in spec.params}}
+        if method == old.method
+        else {}
+    )
     params = spec.resolve({**keep, **body.params})
-    if method == old.method and old.tree is not None and {k for k in params if params[k] != keep.get(k)} <= {"threshold"}:
+    if (
+        method == old.method
+        and old.tree is not None
+        and {k for k in params if params[k] != keep.get(k)} <= {"threshold"}
+    ):
         new = await run_in_threadpool(resegment, old, threshold=params["threshold"])
     else:
         args = (old.grid, method, params, state.settings.max_leaves)
         new = await pool.run(segment_grid, args, timeout_s=state.settings.request_timeout_s)
-    return await run_in_threadpool(_apply, store, lab, new, reason="resegment", expected=expected,
-                                   dry_run=body.dry_run, options=options)
+    return await run_in_threadpool(
+        _apply, store, lab, new, reason="resegment", expected=expected, dry_run=body.dry_run, options=options
+    )
 
 
-@maps_router.post("/maps/{map_id}/regions/merge", summary="Merge regions", response_model=EditPublic,
-                  response_model_exclude_none=True, dependencies=_WRITE)
+@maps_router.post(
+    "/maps/{map_id}/regions/merge",
+    summary="Merge regions",
+    response_model=EditPublic,
+    response_model_exclude_none=True,
+    dependencies=_WRITE,
+)
 def merge(map_id: int, body: MergeRequest, request: Request, store: StoreDep) -> dict[str, Any]:
     """Join two or more regions into one; of their names, the one of the largest region stays."""
     lab = store.labelling(map_id)
@@ -397,8 +512,13 @@ def merge(map_id: int, body: MergeRequest, request: Request, store: StoreDep) ->
     return _apply(store, lab, new, reason="merge", expected=expected)
 
 
-@maps_router.post("/maps/{map_id}/regions/split", summary="Split a region", response_model=EditPublic,
-                  response_model_exclude_none=True, dependencies=_WRITE)
+@maps_router.post(
+    "/maps/{map_id}/regions/split",
+    summary="Split a region",
+    response_model=EditPublic,
+    response_model_exclude_none=True,
+    dependencies=_WRITE,
+)
 def split(map_id: int, body: SplitRequest, request: Request, store: StoreDep) -> dict[str, Any]:
     """Split one region along the tree it was cut from: in two at its weakest link, or at a given
     ``threshold``. Its name goes to the larger part."""
@@ -414,10 +534,19 @@ def split(map_id: int, body: SplitRequest, request: Request, store: StoreDep) ->
     return _apply(store, lab, new, reason="split", expected=expected)
 
 
-@maps_router.get("/maps/{map_id}/image.png", summary="The map picture", response_class=Response,
-                 responses={200: {"content": {"image/png": {}}}})
-def get_image(map_id: int, store: StoreDep, regions: bool = True, labels: bool = True,
-              scale: Annotated[int | None, Query(ge=1, le=64)] = None) -> Response:
+@maps_router.get(
+    "/maps/{map_id}/image.png",
+    summary="The map picture",
+    response_class=Response,
+    responses={200: {"content": {"image/png": {}}}},
+)
+def get_image(
+    map_id: int,
+    store: StoreDep,
+    regions: bool = True,
+    labels: bool = True,
+    scale: Annotated[int | None, Query(ge=1, le=64)] = None,
+) -> Response:
     """The map with its regions coloured and named (``regions=false``: the plain occupancy grid, one
     image pixel per cell unless ``scale`` is given, which the page draws its polygons over)."""
     lab = store.labelling(map_id)
@@ -426,12 +555,16 @@ def get_image(map_id: int, store: StoreDep, regions: bool = True, labels: bool =
         fc = _SHAPES.get((lab.segmentation_id, "pixel", None, False), seg, _output_options([]))
         pids = fc["regionmap"]["region_ids_by_label"]
         # every label shows the stored region's name, or its stored id (not the picture's own numbering)
-        names = {pids[r.label - 1]: r.name or f"#{r.region_id}" for r in lab.regions
-                 if pids[r.label - 1] is not None}
+        names = {
+            pids[r.label - 1]: r.name or f"#{r.region_id}"
+            for r in lab.regions
+            if pids[r.label - 1] is not None
+        }
         png = polygons.render_png(seg, names=names, scale=scale, show_labels=labels)
     else:
-        png = polygons.render_png(seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False,
-                                  show_labels=False)
+        png = polygons.render_png(
+            seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
+        )
     return Response(bytes(png), media_type="image/png", headers=_etag(lab.map.version))
 
 

@@ -24,8 +24,19 @@ __all__ = [
     "CategoriesPublic",
 ]
 
-Category = Literal["room", "corridor", "doorway", "hall", "kitchen", "office", "storage", "stairs", "elevator",
-                   "bathroom", "other"]
+Category = Literal[
+    "room",
+    "corridor",
+    "doorway",
+    "hall",
+    "kitchen",
+    "office",
+    "storage",
+    "stairs",
+    "elevator",
+    "bathroom",
+    "other",
+]
 assert tuple(Category.__args__) == CATEGORIES  # type: ignore[attr-defined]  # one vocabulary
 
 _NAME_MAX = 200
@@ -44,7 +55,9 @@ class MapPublic(BaseModel):
     created_at: datetime
     updated_at: datetime
     version: int = Field(description="bumped by every write; the ETag (quoted) of the map and its regions")
-    revision: int = Field(description="segmentation revision: 1 at upload, +1 per re-segmentation, merge or split")
+    revision: int = Field(
+        description="segmentation revision: 1 at upload, +1 per re-segmentation, merge or split"
+    )
     width: int = Field(description="cells")
     height: int = Field(description="cells")
     resolution: float = Field(description="m/cell")
@@ -99,9 +112,13 @@ class ResegmentRequest(_Request):
     params: dict[str, Any] = Field(
         default_factory=dict,
         description="method parameters; with the same method, unset ones keep their current values, "
-        "otherwise the method's defaults")
-    dry_run: bool = Field(default=False, description="compute and answer the regions and the name report, "
-                          "store nothing (the page's threshold slider)")
+        "otherwise the method's defaults",
+    )
+    dry_run: bool = Field(
+        default=False,
+        description="compute and answer the regions and the name report, "
+        "store nothing (the page's threshold slider)",
+    )
 
 
 class MergeRequest(_Request):
@@ -111,8 +128,10 @@ class MergeRequest(_Request):
 class SplitRequest(_Request):
     region: int = Field(description="the region id to split")
     threshold: float | None = Field(
-        default=None, description="cut the region's tree at this threshold (the method's unit); default: "
-        "split in two at its weakest tree link")
+        default=None,
+        description="cut the region's tree at this threshold (the method's unit); default: "
+        "split in two at its weakest tree link",
+    )
     min_region_m2: float | None = Field(default=None, ge=0, description="smallest part; default: the map's")
 
 

@@ -77,8 +77,19 @@ __all__ = [
 
 DEFAULT_DATABASE_URL = "sqlite:///regionmap.db"
 # The vocabulary of region categories (documented in the README and the OpenAPI schema).
-CATEGORIES = ("room", "corridor", "doorway", "hall", "kitchen", "office", "storage", "stairs", "elevator",
-              "bathroom", "other")
+CATEGORIES = (
+    "room",
+    "corridor",
+    "doorway",
+    "hall",
+    "kitchen",
+    "office",
+    "storage",
+    "stairs",
+    "elevator",
+    "bathroom",
+    "other",
+)
 _SQLITE_BUSY_MS = 30_000
 _CACHE_SIZE = 8
 
@@ -99,8 +110,10 @@ class VersionMismatchError(StoreError, RuntimeError):
     """The map changed since the version the client saw (``If-Match``); the message has both."""
 
     def __init__(self, map_id: int, expected: int, current: int) -> None:
-        super().__init__(f"map {map_id} is at version {current}, not {expected}: it changed since you read "
-                         "it; fetch it again and retry")
+        super().__init__(
+            f"map {map_id} is at version {current}, not {expected}: it changed since you read "
+            "it; fetch it again and retry"
+        )
         self.current = current
 
 
@@ -156,10 +169,15 @@ class _Segmentation(_Base):
 
 class _Region(_Base):
     __tablename__ = "regions"
-    __table_args__ = (UniqueConstraint("segmentation_id", "region_id"), UniqueConstraint("segmentation_id", "label"))
+    __table_args__ = (
+        UniqueConstraint("segmentation_id", "region_id"),
+        UniqueConstraint("segmentation_id", "label"),
+    )
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
-    segmentation_id: Mapped[int] = mapped_column(ForeignKey("segmentations.id", ondelete="CASCADE"), index=True)
+    segmentation_id: Mapped[int] = mapped_column(
+        ForeignKey("segmentations.id", ondelete="CASCADE"), index=True
+    )
     region_id: Mapped[int] = mapped_column(Integer)
     label: Mapped[int] = mapped_column(Integer)
     name: Mapped[str | None] = mapped_column(String(200))
@@ -244,21 +262,31 @@ def encode_segmentation(seg: Segmentation) -> bytes:
     return buf.getvalue()
 
 
-def decode_segmentation(data: bytes, grid: OccupancyGrid, *, method: str, params: dict[str, Any]) -> Segmentation:
+def decode_segmentation(
+    data: bytes, grid: OccupancyGrid, *, method: str, params: dict[str, Any]
+) -> Segmentation:
     """The :class:`Segmentation` that :func:`encode_segmentation` stored."""
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
         leaves = z["leaves"]
         labels = z["leaf_labels"].astype(np.int64)
         tree = None
         if "tree_edges" in z.files:
-            kw: dict[str, Any] = {f.name: z[f"tree_{f.name}"] for f in dataclasses.fields(Tree)
-                                  if f"tree_{f.name}" in z.files}
+            kw: dict[str, Any] = {
+                f.name: z[f"tree_{f.name}"] for f in dataclasses.fields(Tree) if f"tree_{f.name}" in z.files
+            }
             kw["n_nodes"] = int(kw["n_nodes"])
             tree = Tree(**kw)
         raster = z["label_raster"].astype(np.int32)
-    return Segmentation(grid=grid, leaves=Leaves(leaves[0], leaves[1], leaves[2]), leaf_labels=labels,
-                        label_raster=raster, n_regions=int(labels.max()) + 1 if len(labels) else 0, tree=tree,
-                        method=method, params=dict(params))
+    return Segmentation(
+        grid=grid,
+        leaves=Leaves(leaves[0], leaves[1], leaves[2]),
+        leaf_labels=labels,
+        label_raster=raster,
+        n_regions=int(labels.max()) + 1 if len(labels) else 0,
+        tree=tree,
+        method=method,
+        params=dict(params),
+    )
 
 
 def _encode_grid(grid: OccupancyGrid) -> bytes:
@@ -275,7 +303,12 @@ def _sqlite_setup(engine: Engine) -> None:
     def _connect(dbapi_connection: Any, _record: Any) -> None:
         dbapi_connection.isolation_level = None  # we send BEGIN ourselves, below
         cur = dbapi_connection.cursor()
-        for pragma in ("journal_mode=WAL", "synchronous=FULL", "foreign_keys=ON", f"busy_timeout={_SQLITE_BUSY_MS}"):
+        for pragma in (
+            "journal_mode=WAL",
+            "synchronous=FULL",
+            "foreign_keys=ON",
+            f"busy_timeout={_SQLITE_BUSY_MS}",
+        ):
             cur.execute(f"PRAGMA {pragma}")
         cur.close()
 
@@ -303,12 +336,25 @@ def make_engine(url: str) -> Engine:
 
 
 def _map_info(row: _Map, seg: _Segmentation, n_named: int) -> MapInfo:
-    return MapInfo(id=row.id, name=row.name, robot_id=row.robot_id, created_at=_utc(row.created_at),
-                   updated_at=_utc(row.updated_at), version=row.version, revision=row.revision, width=row.width,
-                   height=row.height, resolution=row.resolution,
-                   origin=(row.origin_x, row.origin_y, row.origin_yaw), source=row.source, method=seg.method,
-                   params=dict(seg.params), n_regions=seg.n_regions, n_named=n_named,
-                   next_region_id=row.next_region_id)
+    return MapInfo(
+        id=row.id,
+        name=row.name,
+        robot_id=row.robot_id,
+        created_at=_utc(row.created_at),
+        updated_at=_utc(row.updated_at),
+        version=row.version,
+        revision=row.revision,
+        width=row.width,
+        height=row.height,
+        resolution=row.resolution,
+        origin=(row.origin_x, row.origin_y, row.origin_yaw),
+        source=row.source,
+        method=seg.method,
+        params=dict(seg.params),
+        n_regions=seg.n_regions,
+        n_named=n_named,
+        next_region_id=row.next_region_id,
+    )
 
 
 def _region_info(r: _Region) -> RegionInfo:
@@ -355,13 +401,17 @@ class Store:
         return row
 
     def _seg_row(self, s: Session, row: _Map) -> _Segmentation:
-        seg = s.scalars(select(_Segmentation).where(_Segmentation.map_id == row.id,
-                                                    _Segmentation.revision == row.revision)).one()
+        seg = s.scalars(
+            select(_Segmentation).where(
+                _Segmentation.map_id == row.id, _Segmentation.revision == row.revision
+            )
+        ).one()
         return seg
 
     def _n_named(self, s: Session, seg_id: int) -> int:
-        q = select(func.count()).where(_Region.segmentation_id == seg_id,
-                                       (_Region.name.is_not(None)) | (_Region.category.is_not(None)))
+        q = select(func.count()).where(
+            _Region.segmentation_id == seg_id, (_Region.name.is_not(None)) | (_Region.category.is_not(None))
+        )
         return int(s.scalar(q) or 0)
 
     def get_map(self, map_id: int) -> MapInfo:
@@ -374,15 +424,20 @@ class Store:
     def list_maps(self, *, robot_id: str | None = None, limit: int = 100, offset: int = 0) -> list[MapInfo]:
         """Maps by id, optionally of one robot/fleet."""
         with self._read() as s:
-            q = (select(_Map, _Segmentation).join(_Segmentation, (_Segmentation.map_id == _Map.id)
-                                                  & (_Segmentation.revision == _Map.revision)))
+            q = select(_Map, _Segmentation).join(
+                _Segmentation, (_Segmentation.map_id == _Map.id) & (_Segmentation.revision == _Map.revision)
+            )
             if robot_id is not None:
                 q = q.where(_Map.robot_id == robot_id)
             rows = s.execute(q.order_by(_Map.id).limit(limit).offset(offset)).all()
-            named = (select(_Region.segmentation_id, func.count())
-                     .where(_Region.segmentation_id.in_([seg.id for _, seg in rows]),
-                            (_Region.name.is_not(None)) | (_Region.category.is_not(None)))
-                     .group_by(_Region.segmentation_id))
+            named = (
+                select(_Region.segmentation_id, func.count())
+                .where(
+                    _Region.segmentation_id.in_([seg.id for _, seg in rows]),
+                    (_Region.name.is_not(None)) | (_Region.category.is_not(None)),
+                )
+                .group_by(_Region.segmentation_id)
+            )
             counts = {sid: n for sid, n in s.execute(named).all()} if rows else {}
             return [_map_info(m, seg, int(counts.get(seg.id, 0))) for m, seg in rows]
 
@@ -391,9 +446,12 @@ class Store:
         with self._read() as s:
             row = self._map_row(s, map_id)
             seg_row = self._seg_row(s, row)
-            regions = s.scalars(select(_Region).where(_Region.segmentation_id == seg_row.id)
-                                .order_by(_Region.label)).all()
-            info = _map_info(row, seg_row, sum(1 for r in regions if r.name is not None or r.category is not None))
+            regions = s.scalars(
+                select(_Region).where(_Region.segmentation_id == seg_row.id).order_by(_Region.label)
+            ).all()
+            info = _map_info(
+                row, seg_row, sum(1 for r in regions if r.name is not None or r.category is not None)
+            )
             seg = self._segmentation(s, row, seg_row)
             return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id)
 
@@ -418,14 +476,29 @@ class Store:
 
     # ---- writes
 
-    def create_map(self, *, name: str, robot_id: str | None, segmentation: Segmentation, source: str) -> MapInfo:
+    def create_map(
+        self, *, name: str, robot_id: str | None, segmentation: Segmentation, source: str
+    ) -> MapInfo:
         """Store a new map with its first segmentation; every region unnamed, ids 1..R."""
         seg, grid, now = segmentation, segmentation.grid, _now()
         with self._write() as s:
-            row = _Map(name=name, robot_id=robot_id, created_at=now, updated_at=now, version=1, revision=1,
-                       next_region_id=seg.n_regions + 1, width=grid.width, height=grid.height,
-                       resolution=grid.resolution, origin_x=grid.origin[0], origin_y=grid.origin[1],
-                       origin_yaw=grid.origin[2], source=source, cells=_encode_grid(grid))
+            row = _Map(
+                name=name,
+                robot_id=robot_id,
+                created_at=now,
+                updated_at=now,
+                version=1,
+                revision=1,
+                next_region_id=seg.n_regions + 1,
+                width=grid.width,
+                height=grid.height,
+                resolution=grid.resolution,
+                origin_x=grid.origin[0],
+                origin_y=grid.origin[1],
+                origin_yaw=grid.origin[2],
+                source=source,
+                cells=_encode_grid(grid),
+            )
             s.add(row)
             s.flush()
             regions = [Region(label, label) for label in range(1, seg.n_regions + 1)]
@@ -434,24 +507,51 @@ class Store:
         self._remember(seg_row.id, dataclasses.replace(seg, timings={}))
         return info
 
-    def _add_segmentation(self, s: Session, map_id: int, revision: int, reason: str, seg: Segmentation,
-                          regions: Sequence[Region], now: datetime) -> _Segmentation:
-        seg_row = _Segmentation(map_id=map_id, revision=revision, reason=reason, method=seg.method,
-                                params=_jsonable(seg.params), n_regions=seg.n_regions, created_at=now,
-                                data=encode_segmentation(seg))
+    def _add_segmentation(
+        self,
+        s: Session,
+        map_id: int,
+        revision: int,
+        reason: str,
+        seg: Segmentation,
+        regions: Sequence[Region],
+        now: datetime,
+    ) -> _Segmentation:
+        seg_row = _Segmentation(
+            map_id=map_id,
+            revision=revision,
+            reason=reason,
+            method=seg.method,
+            params=_jsonable(seg.params),
+            n_regions=seg.n_regions,
+            created_at=now,
+            data=encode_segmentation(seg),
+        )
         s.add(seg_row)
         s.flush()
-        s.add_all(_Region(segmentation_id=seg_row.id, region_id=r.region_id, label=r.label, name=r.name,
-                          category=r.category, updated_at=now) for r in regions)
+        s.add_all(
+            _Region(
+                segmentation_id=seg_row.id,
+                region_id=r.region_id,
+                label=r.label,
+                name=r.name,
+                category=r.category,
+                updated_at=now,
+            )
+            for r in regions
+        )
         return seg_row
 
     def _bump(self, s: Session, map_id: int, expected: int | None, **values: Any) -> int:
         """Compare-and-swap the map's version; the new version."""
         row = self._map_row(s, map_id)
         seen = row.version if expected is None else expected
-        done = s.execute(update(_Map).where(_Map.id == map_id, _Map.version == seen)
-                         .values(version=seen + 1, updated_at=_now(), **values)
-                         .execution_options(synchronize_session=False))
+        done = s.execute(
+            update(_Map)
+            .where(_Map.id == map_id, _Map.version == seen)
+            .values(version=seen + 1, updated_at=_now(), **values)
+            .execution_options(synchronize_session=False)
+        )
         if done.rowcount != 1:  # type: ignore[attr-defined]
             current = s.scalar(select(_Map.version).where(_Map.id == map_id))
             if current is None:
@@ -459,8 +559,9 @@ class Store:
             raise VersionMismatchError(map_id, seen, int(current))
         return seen + 1
 
-    def set_region(self, map_id: int, region_id: int, *, expected_version: int | None,
-                   changes: dict[str, str | None]) -> tuple[RegionInfo, int]:
+    def set_region(
+        self, map_id: int, region_id: int, *, expected_version: int | None, changes: dict[str, str | None]
+    ) -> tuple[RegionInfo, int]:
         """Set a region's ``name`` and/or ``category`` (None clears); the region and the map's new version.
 
         ``expected_version`` None writes whatever the current version is.
@@ -473,12 +574,18 @@ class Store:
             if expected_version is not None and row.version != expected_version:
                 raise VersionMismatchError(map_id, expected_version, row.version)
             seg_row = self._seg_row(s, row)
-            region = s.scalars(select(_Region).where(_Region.segmentation_id == seg_row.id,
-                                                     _Region.region_id == region_id)).one_or_none()
+            region = s.scalars(
+                select(_Region).where(_Region.segmentation_id == seg_row.id, _Region.region_id == region_id)
+            ).one_or_none()
             if region is None:
-                ids = s.scalars(select(_Region.region_id).where(_Region.segmentation_id == seg_row.id)
-                                .order_by(_Region.region_id)).all()
-                raise RegionNotStoredError(f"map {map_id} has no region {region_id}; its regions are {list(ids)}")
+                ids = s.scalars(
+                    select(_Region.region_id)
+                    .where(_Region.segmentation_id == seg_row.id)
+                    .order_by(_Region.region_id)
+                ).all()
+                raise RegionNotStoredError(
+                    f"map {map_id} has no region {region_id}; its regions are {list(ids)}"
+                )
             version = self._bump(s, map_id, row.version)
             for key, value in changes.items():
                 setattr(region, key, value)
@@ -486,8 +593,16 @@ class Store:
             s.flush()
             return _region_info(region), version
 
-    def replace_segmentation(self, map_id: int, *, expected_version: int, reason: str, segmentation: Segmentation,
-                             regions: Sequence[Region], next_region_id: int) -> MapInfo:
+    def replace_segmentation(
+        self,
+        map_id: int,
+        *,
+        expected_version: int,
+        reason: str,
+        segmentation: Segmentation,
+        regions: Sequence[Region],
+        next_region_id: int,
+    ) -> MapInfo:
         """Make ``segmentation`` the map's current one, with its ``regions``, if the map is still at
         ``expected_version`` (the version the new labelling was computed from)."""
         now = _now()

@@ -1,4 +1,4 @@
-"""Name carry-over by overlap (service/carryover.py): tiny literal rasters, the rule's edge cases, invariants."""
+"""Name carry-over by overlap (service/carryover.py): literal rasters, the rule's edge cases, invariants."""
 
 from __future__ import annotations
 
@@ -13,10 +13,8 @@ from service.carryover import Region, carry_over, overlaps, plan_regions
 
 
 def test_overlap_table_of_a_literal_pair() -> None:
-    old = np.array([[1, 1, 0],
-                    [2, 2, 2]])
-    new = np.array([[1, 1, 1],
-                    [1, 2, 2]])
+    old = np.array([[1, 1, 0], [2, 2, 2]])
+    new = np.array([[1, 1, 1], [1, 2, 2]])
     o = overlaps(old, new)
     assert o.old_area.tolist() == [1, 2, 3]
     assert o.new_area.tolist() == [0, 4, 2]
@@ -81,8 +79,12 @@ def test_shape_mismatch_is_a_parameter_error() -> None:
 def test_plan_keeps_ids_of_regions_that_stay_and_reports_names() -> None:
     old = np.array([[1, 1, 1, 2, 2, 3, 4, 4]])
     new = np.array([[1, 1, 1, 1, 1, 2, 3, 4]])  # 1 and 2 merged, 3 unchanged, 4 split in two halves
-    before = [Region(10, 1, "kitchen", "kitchen"), Region(11, 2, "pantry", "storage"), Region(12, 3, None, "other"),
-              Region(13, 4, "hall")]
+    before = [
+        Region(10, 1, "kitchen", "kitchen"),
+        Region(11, 2, "pantry", "storage"),
+        Region(12, 3, None, "other"),
+        Region(13, 4, "hall"),
+    ]
     p = plan_regions(before, old, new, next_region_id=14)
     assert [(r.region_id, r.label, r.name, r.category) for r in p.regions] == [
         (10, 1, "kitchen", "kitchen"),  # holds all of 10 and 3/5 of it came from 10: same region

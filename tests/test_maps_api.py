@@ -43,12 +43,17 @@ def client(db: Path) -> Iterator[TestClient]:
 
 
 def _multipart(name: str = "floorplan") -> dict[str, Any]:
-    return {"files": {"yaml": (f"{name}.yaml", (SAMPLES / f"{name}.yaml").read_bytes()),
-                      "image": (f"{name}.pgm", (SAMPLES / f"{name}.pgm").read_bytes())}}
+    return {
+        "files": {
+            "yaml": (f"{name}.yaml", (SAMPLES / f"{name}.yaml").read_bytes()),
+            "image": (f"{name}.pgm", (SAMPLES / f"{name}.pgm").read_bytes()),
+        }
+    }
 
 
-def upload(client: TestClient, name: str = "floorplan", *, query: str = "", headers: dict[str, str] | None = None
-           ) -> dict[str, Any]:
+def upload(
+    client: TestClient, name: str = "floorplan", *, query: str = "", headers: dict[str, str] | None = None
+) -> dict[str, Any]:
     r = client.post(f"/v1/maps?name={name}{query}", headers=headers or {}, **_multipart(name))
     assert r.status_code == 201, r.text
     return r.json()
@@ -82,17 +87,26 @@ def test_upload_yaml_and_image(client: TestClient) -> None:
 
 def test_upload_bare_image_and_occupancy_grid(client: TestClient) -> None:
     pgm = (SAMPLES / "island.pgm").read_bytes()
-    r = client.post("/v1/maps?name=bare&resolution=0.1&origin=1,2,0", content=pgm,
-                    headers={"Content-Type": "image/x-portable-graymap"})
+    r = client.post(
+        "/v1/maps?name=bare&resolution=0.1&origin=1,2,0",
+        content=pgm,
+        headers={"Content-Type": "image/x-portable-graymap"},
+    )
     assert r.status_code == 201, r.text
     assert (r.json()["resolution"], r.json()["origin"]) == (0.1, [1.0, 2.0, 0.0])
     free = np.full((60, 124), 100, np.int8)  # two 3 m rooms, a 0.9 m door in a 0.2 m wall
     free[:, :60] = 0
     free[:, 64:] = 0
     free[20:38, 60:64] = 0
-    msg = {"info": {"resolution": 0.05, "width": 124, "height": 60,
-                    "origin": {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"w": 1}}},
-           "data": free.ravel().tolist()}
+    msg = {
+        "info": {
+            "resolution": 0.05,
+            "width": 124,
+            "height": 60,
+            "origin": {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"w": 1}},
+        },
+        "data": free.ravel().tolist(),
+    }
     r = client.post("/v1/maps?name=grid", json=msg)
     assert r.status_code == 201, r.text
     assert (r.json()["source"], r.json()["n_regions"]) == ("application/json", 2)
@@ -114,7 +128,9 @@ def test_upload_errors(client: TestClient, query: str, status: int, kind: str) -
 
 
 def test_upload_of_a_broken_map(client: TestClient) -> None:
-    r = client.post("/v1/maps?name=x", content=b"P5 10 10 255\n", headers={"Content-Type": "image/x-portable-graymap"})
+    r = client.post(
+        "/v1/maps?name=x", content=b"P5 10 10 255\n", headers={"Content-Type": "image/x-portable-graymap"}
+    )
     assert (r.status_code, r.json()["type"]) == (422, "invalid_map")
     r = client.post("/v1/maps?name=x", content=b"hello", headers={"Content-Type": "text/plain"})
     assert r.status_code == 415
@@ -131,8 +147,12 @@ def test_list_filter_and_paging(client: TestClient) -> None:
 
 
 def test_unknown_map_is_404(client: TestClient) -> None:
-    for r in (client.get("/v1/maps/999999"), client.get("/v1/maps/999999/regions"),
-              client.get("/v1/maps/999999/image.png"), client.delete("/v1/maps/999999")):
+    for r in (
+        client.get("/v1/maps/999999"),
+        client.get("/v1/maps/999999/regions"),
+        client.get("/v1/maps/999999/image.png"),
+        client.delete("/v1/maps/999999"),
+    ):
         assert (r.status_code, r.json()["type"]) == (404, "map_not_found")
 
 
@@ -152,8 +172,12 @@ def test_regions_geojson(client: TestClient) -> None:
     ids = {f["properties"]["id"] for f in feats}
     fc = client.get(f"/v1/maps/{m['id']}/regions?frame=pixel").json()
     meta = fc["regionmap"]
-    assert (meta["frame"], meta["map_id"], meta["version"], meta["categories"]) == ("pixel", m["id"], 1,
-                                                                                    list(CATEGORIES))
+    assert (meta["frame"], meta["map_id"], meta["version"], meta["categories"]) == (
+        "pixel",
+        m["id"],
+        1,
+        list(CATEGORIES),
+    )
     passages = [f for f in fc["features"] if f["properties"]["kind"] == "passage"]
     assert passages and all(set(f["properties"]["regions"]) <= ids for f in passages)
     assert all(set(f["properties"]["neighbours"]) <= ids for f in feats)
@@ -168,8 +192,12 @@ def test_name_a_region_with_if_match(client: TestClient) -> None:
     r = name(client, m["id"], rid, etag, name="  Kitchen ", category="kitchen")
     assert r.status_code == 200, r.text
     assert r.headers["etag"] == '"2"'
-    assert r.json()["region"] | {"updated_at": None} == {"region_id": rid, "name": "Kitchen", "category": "kitchen",
-                                                         "updated_at": None}
+    assert r.json()["region"] | {"updated_at": None} == {
+        "region_id": rid,
+        "name": "Kitchen",
+        "category": "kitchen",
+        "updated_at": None,
+    }
     assert r.json()["version"] == 2
     feats, etag = regions(client, m["id"])
     assert etag == '"2"'
@@ -198,8 +226,12 @@ def test_etag_conflict_is_412_and_missing_if_match_428(client: TestClient) -> No
     feats, _ = regions(client, m["id"])
     assert {f["properties"]["name"] for f in feats} == {"Lab", None}
     # weak and list forms of If-Match
-    assert client.patch(f"/v1/maps/{m['id']}/regions/{b}", json={"name": "Office"},
-                        headers={"If-Match": 'W/"1", "2"'}).status_code == 200
+    assert (
+        client.patch(
+            f"/v1/maps/{m['id']}/regions/{b}", json={"name": "Office"}, headers={"If-Match": 'W/"1", "2"'}
+        ).status_code
+        == 200
+    )
 
 
 @pytest.mark.parametrize(
@@ -216,7 +248,10 @@ def test_patch_errors(client: TestClient, body: dict[str, Any], region: int | No
     m = upload(client)
     feats, _ = regions(client, m["id"])
     rid = region if region is not None else feats[0]["properties"]["id"]
-    assert client.patch(f"/v1/maps/{m['id']}/regions/{rid}", json=body, headers={"If-Match": "*"}).status_code == status
+    assert (
+        client.patch(f"/v1/maps/{m['id']}/regions/{rid}", json=body, headers={"If-Match": "*"}).status_code
+        == status
+    )
 
 
 def test_categories(client: TestClient) -> None:
@@ -240,8 +275,9 @@ def _name_all(client: TestClient, map_id: int) -> tuple[dict[int, str], str]:
 def test_dry_run_changes_nothing(client: TestClient) -> None:
     m = upload(client)
     _, etag = _name_all(client, m["id"])
-    r = client.post(f"/v1/maps/{m['id']}/segmentation?frame=pixel", json={"params": {"threshold": 0.3},
-                                                                          "dry_run": True})
+    r = client.post(
+        f"/v1/maps/{m['id']}/segmentation?frame=pixel", json={"params": {"threshold": 0.3}, "dry_run": True}
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert "map" not in body and body["regions"]["regionmap"]["dry_run"] is True
@@ -255,8 +291,9 @@ def test_resegment_carries_names_over_by_overlap(client: TestClient) -> None:
     m = upload(client)
     names, etag = _name_all(client, m["id"])
     before = client.get(f"/v1/maps/{m['id']}/regions?frame=pixel").json()
-    r = client.post(f"/v1/maps/{m['id']}/segmentation", json={"params": {"threshold": 0.3}},
-                    headers={"If-Match": etag})
+    r = client.post(
+        f"/v1/maps/{m['id']}/segmentation", json={"params": {"threshold": 0.3}}, headers={"If-Match": etag}
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert body["map"]["revision"] == 2 and body["map"]["params"]["threshold"] == 0.3
@@ -265,8 +302,11 @@ def test_resegment_carries_names_over_by_overlap(client: TestClient) -> None:
     by_id = {f["properties"]["id"]: f["properties"]["name"] for f in after}
     assert len(after) == body["map"]["n_regions"] < 9
     # every old name is reported exactly once, and the report is what the store now holds
-    reported = [k["name"] for k in report["kept"]] + [x["name"] for x in report["moved"]] + \
-        [d["name"] for d in report["dropped"]]
+    reported = (
+        [k["name"] for k in report["kept"]]
+        + [x["name"] for x in report["moved"]]
+        + [d["name"] for d in report["dropped"]]
+    )
     assert sorted(reported) == sorted(names.values())
     for k in report["kept"]:
         assert by_id[k["region_id"]] == k["name"]
@@ -285,7 +325,11 @@ def _raster(fc: dict[str, Any]) -> np.ndarray:
     for f in fc["features"]:
         if f["properties"]["kind"] != "region":
             continue
-        polys = f["geometry"]["coordinates"] if f["geometry"]["type"] == "MultiPolygon" else [f["geometry"]["coordinates"]]
+        polys = (
+            f["geometry"]["coordinates"]
+            if f["geometry"]["type"] == "MultiPolygon"
+            else [f["geometry"]["coordinates"]]
+        )
         mask = np.zeros_like(out, np.uint8)
         for poly in polys:
             cv2.fillPoly(mask, [np.round(np.array(poly[0]) - 0.5).astype(np.int32)], 1)
@@ -333,13 +377,17 @@ def test_merge_then_split(client: TestClient) -> None:
     # the corridor holds most of the merged region: it keeps its id and name; the room's name is dropped
     assert sorted(k["region_id"] for k in body["names"]["kept"]) == sorted(set(names) - {b})
     assert body["names"]["moved"] == []
-    assert [(d["name"], d["from_region"], d["best_region"]) for d in body["names"]["dropped"]] == [(names[b], b, a)]
+    assert [(d["name"], d["from_region"], d["best_region"]) for d in body["names"]["dropped"]] == [
+        (names[b], b, a)
+    ]
     merged = a
     # split it again at its weakest link (the door)
     r = client.post(f"/v1/maps/{m['id']}/regions/split", json={"region": merged})
     assert r.status_code == 200, r.text
     assert r.json()["map"]["n_regions"] == 9 and len(r.json()["created"]) == 1
-    assert {f["properties"]["id"] for f in regions(client, m["id"])[0]} == set(names) - {b} | set(r.json()["created"])
+    assert {f["properties"]["id"] for f in regions(client, m["id"])[0]} == set(names) - {b} | set(
+        r.json()["created"]
+    )
 
 
 def test_merge_and_split_errors(client: TestClient) -> None:
@@ -367,8 +415,10 @@ def test_images(client: TestClient) -> None:
     assert r.status_code == 200 and r.headers["content-type"] == "image/png"
     img = cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
     assert img.shape[1] >= 480
-    plain = cv2.imdecode(np.frombuffer(client.get(f"/v1/maps/{m['id']}/image.png?regions=false").content, np.uint8),
-                         cv2.IMREAD_COLOR)
+    plain = cv2.imdecode(
+        np.frombuffer(client.get(f"/v1/maps/{m['id']}/image.png?regions=false").content, np.uint8),
+        cv2.IMREAD_COLOR,
+    )
     assert plain.shape[:2] == (340, 540)  # one pixel per cell: the page draws its polygons over it
 
 
@@ -395,7 +445,9 @@ def test_token_guards_writes_only(tmp_path: Path) -> None:
         feats, etag = regions(c, m["id"])  # reads are open
         rid = feats[0]["properties"]["id"]
         for call in (
-            lambda h: c.patch(f"/v1/maps/{m['id']}/regions/{rid}", json={"name": "a"}, headers={"If-Match": "*", **h}),
+            lambda h: c.patch(
+                f"/v1/maps/{m['id']}/regions/{rid}", json={"name": "a"}, headers={"If-Match": "*", **h}
+            ),
             lambda h: c.post(f"/v1/maps/{m['id']}/segmentation", json={"dry_run": True}, headers=h),
             lambda h: c.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [1, 2]}, headers=h),
             lambda h: c.post(f"/v1/maps/{m['id']}/regions/split", json={"region": 1}, headers=h),
@@ -404,8 +456,11 @@ def test_token_guards_writes_only(tmp_path: Path) -> None:
             assert call({}).status_code == 401
             assert call({"Authorization": "Bearer nope-nope-nope-nope"}).status_code == 403
         assert c.get(f"/v1/maps/{m['id']}/image.png").status_code == 200
-        ok = c.patch(f"/v1/maps/{m['id']}/regions/{rid}", json={"name": "a"},
-                     headers={"If-Match": "*", "Authorization": f"Bearer {TOKEN}"})
+        ok = c.patch(
+            f"/v1/maps/{m['id']}/regions/{rid}",
+            json={"name": "a"},
+            headers={"If-Match": "*", "Authorization": f"Bearer {TOKEN}"},
+        )
         assert ok.status_code == 200
         c.app.state.maps_store.close()
 
@@ -420,16 +475,24 @@ def test_names_survive_a_new_app_on_the_same_database(tmp_path: Path) -> None:
     with _client(db) as c:
         feats, etag = regions(c, m["id"])
         assert etag == '"2"'
-        assert [(f["properties"]["name"], f["properties"]["category"]) for f in feats
-                if f["properties"]["name"]] == [("Stairwell", "stairs")]
+        assert [
+            (f["properties"]["name"], f["properties"]["category"]) for f in feats if f["properties"]["name"]
+        ] == [("Stairwell", "stairs")]
         c.app.state.maps_store.close()
 
 
 def test_openapi_documents_the_routes(client: TestClient) -> None:
     paths = client.get("/openapi.json").json()["paths"]
-    for p in ("/v1/maps", "/v1/maps/{map_id}", "/v1/maps/{map_id}/regions", "/v1/maps/{map_id}/regions/{region_id}",
-              "/v1/maps/{map_id}/segmentation", "/v1/maps/{map_id}/regions/merge", "/v1/maps/{map_id}/regions/split",
-              "/v1/maps/{map_id}/image.png"):
+    for p in (
+        "/v1/maps",
+        "/v1/maps/{map_id}",
+        "/v1/maps/{map_id}/regions",
+        "/v1/maps/{map_id}/regions/{region_id}",
+        "/v1/maps/{map_id}/segmentation",
+        "/v1/maps/{map_id}/regions/merge",
+        "/v1/maps/{map_id}/regions/split",
+        "/v1/maps/{map_id}/image.png",
+    ):
         assert p in paths
     schema = json.dumps(client.get("/openapi.json").json()["components"]["schemas"]["RegionUpdate"])
     assert all(c in schema for c in CATEGORIES)

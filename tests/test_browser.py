@@ -1,0 +1,232 @@
+"""The labelling page in headless Chromium (Debian's /usr/bin/chromium driven by Playwright for Python).
+
+A real server runs in its own process; the page is used as a person would: upload a sample map,
+see its regions, click one and name it, reload, find the name; move the threshold slider and see
+the count change; merge and split. Screenshots go to ``test-output/``.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import httpx
+import pytest
+from _server import ROOT, ServerProcess
+
+pytestmark = pytest.mark.browser
+
+SAMPLES = ROOT / "sample_maps"
+OUT = ROOT / "test-output"
+CHROMIUM = os.environ.get("REGIONMAP_TEST_CHROMIUM", "/usr/bin/chromium")
+# no sandbox as root; and nothing that phones home: the machine has no internet
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+]
+TIMEOUT_MS = 30_000
+
+
+def _unavailable(why: str) -> None:
+    if os.environ.get("CI"):
+        pytest.fail(f"browser tests cannot run under CI: {why} (.ci/extras.sh installs them)")
+    pytest.skip(why)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServerProcess]:
+    d = tmp_path_factory.mktemp("browser")
+    srv = ServerProcess(f"sqlite:///{d / 'maps.db'}", d / "server.log").start()
+    yield srv
+    srv.stop()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        _unavailable("the playwright package is not installed")
+    if not (Path(CHROMIUM).exists() or shutil.which(CHROMIUM)):
+        _unavailable(f"no Chromium at {CHROMIUM}")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser: Any, server: ServerProcess) -> Iterator[Any]:
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    pg = ctx.new_page()
+    pg.set_default_timeout(TIMEOUT_MS)
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.goto(server.url + "/")
+    pg.wait_for_selector("body[data-started='1']")
+    yield pg
+    ctx.close()
+    assert errors == [], f"JavaScript errors on the page: {errors}"
+
+
+def _idle(pg: Any) -> None:
+    pg.wait_for_selector("body[data-busy='0']", state="attached")
+
+
+def _upload(pg: Any, name: str, label: str) -> None:
+    pg.click("#upload-panel summary")
+    pg.set_input_files("#upload-file", [str(SAMPLES / f"{name}.yaml"), str(SAMPLES / f"{name}.pgm")])
+    pg.fill("#upload-name", label)
+    pg.click("#upload-button")
+    pg.wait_for_function("document.getElementById('status').textContent.startsWith('Stored')")
+    _idle(pg)
+
+
+def _count(pg: Any) -> int:
+    return int(pg.text_content("#region-count"))
+
+
+def _click_region(pg: Any, region_id: int, *, shift: bool = False) -> None:
+    """Click the map at the region's label point (inside the region, wherever the polygon's bbox is)."""
+    x, y = pg.evaluate(
+        """(rid) => {
+          const f = window.regionmap.shown.features.find((f) => f.properties.id === rid);
+          const svg = document.getElementById('map-view');
+          const p = svg.createSVGPoint();
+          [p.x, p.y] = f.properties.label_point;
+          const s = p.matrixTransform(svg.getScreenCTM());
+          return [s.x, s.y];
+        }""",
+        region_id,
+    )
+    if shift:
+        pg.keyboard.down("Shift")
+    pg.mouse.click(x, y)
+    if shift:
+        pg.keyboard.up("Shift")
+
+
+def _region_ids(pg: Any) -> list[int]:
+    return pg.evaluate(
+        "window.regionmap.shown.features.filter((f) => f.properties.kind === 'region')"
+        ".map((f) => f.properties.id)"
+    )
+
+
+def test_upload_name_reload(page: Any, server: ServerProcess) -> None:
+    _upload(page, "floorplan", "Floorplan")
+    assert _count(page) == 9  # the corridor and 8 rooms
+    assert page.locator("#regions-layer .region").count() == 9
+    assert page.locator("#passages-layer .passage").count() >= 8
+    rid = _region_ids(page)[3]
+    _click_region(page, rid)
+    assert page.text_content("#selected-id") == f"#{rid}"
+    page.fill("#name-input", "Kitchen")
+    page.select_option("#category-select", "kitchen")
+    page.click("#save-button")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
+    assert page.text_content("#named-count") == "1"
+    OUT.mkdir(exist_ok=True)
+    page.screenshot(path=str(OUT / "browser-named.png"))
+    page.reload()
+    page.wait_for_selector("body[data-started='1']")
+    page.wait_for_function("document.querySelectorAll('#regions-layer .region').length === 9")
+    labels = page.locator(f"#labels-layer text[data-region-id='{rid}']")
+    assert labels.text_content() == "Kitchen"
+    assert "Kitchen" in page.text_content("#region-list")
+    map_id = page.evaluate("window.regionmap.mapId")
+    stored = httpx.get(f"{server.url}/v1/maps/{map_id}/regions").json()
+    assert [
+        (f["properties"]["id"], f["properties"]["name"], f["properties"]["category"])
+        for f in stored["features"]
+        if f["properties"].get("name")
+    ] == [(rid, "Kitchen", "kitchen")]
+
+
+def test_slider_recuts_and_apply_keeps_names(page: Any) -> None:
+    _upload(page, "floorplan", "Slider")
+    rid = _region_ids(page)[0]
+    _click_region(page, rid)
+    page.fill("#name-input", "Hall")
+    page.click("#save-button")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
+    assert _count(page) == 9
+    page.fill("#threshold", "0.2")  # a lower door ratio: fewer passages count as doors
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Preview')")
+    previewed = _count(page)
+    assert previewed < 9
+    assert page.is_visible("#preview-flag")
+    assert page.evaluate("window.regionmap.lastPreviewMs") < 2000
+    OUT.mkdir(exist_ok=True)
+    page.screenshot(path=str(OUT / "browser-preview.png"))
+    # Cancel restores the stored regions; a preview again and Apply stores it
+    page.click("#cancel-button")
+    assert _count(page) == 9
+    page.fill("#threshold", "0.2")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Preview')")
+    page.click("#apply-button")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Re-segmented')")
+    assert _count(page) == previewed and not page.is_visible("#preview-flag")
+    assert "Hall" in page.text_content("#labels-layer")  # the name moved with its region
+    page.reload()
+    page.wait_for_selector("body[data-started='1']")
+    page.wait_for_function(f"document.querySelectorAll('#regions-layer .region').length === {previewed}")
+    assert "Hall" in page.text_content("#labels-layer")
+
+
+def test_merge_and_split(page: Any) -> None:
+    _upload(page, "floorplan", "Corrections")
+    feats = page.evaluate(
+        "window.regionmap.shown.features.filter((f) => f.properties.kind === 'region')"
+        ".map((f) => f.properties)"
+    )
+    corridor = max(feats, key=lambda p: p["perimeter_m"] / p["area_m2"] ** 0.5)
+    room = corridor["neighbours"][0]
+    _click_region(page, corridor["id"])
+    _click_region(page, room, shift=True)
+    assert page.is_enabled("#merge-button")
+    page.click("#merge-button")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Merged')")
+    assert _count(page) == 8
+    _click_region(page, corridor["id"])
+    page.click("#split-button")
+    page.wait_for_function("document.getElementById('status').textContent.startsWith('Split')")
+    assert _count(page) == 9
+    # a room with no narrowing refuses to split, and says so
+    _click_region(page, room if room in _region_ids(page) else _region_ids(page)[-1])
+    page.click("#split-button")
+    page.wait_for_selector("#status.error")
+
+
+def test_pan_zoom_and_download(page: Any) -> None:
+    _upload(page, "office_1000", "Office")
+    before = page.get_attribute("#map-view", "viewBox")
+    assert before == "0 0 1000 1000"
+    box = page.locator("#map-view").bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.wheel(0, -600)
+    zoomed = [float(v) for v in page.get_attribute("#map-view", "viewBox").split()]
+    assert zoomed[2] < 1000
+    page.mouse.down()
+    page.mouse.move(box["x"] + box["width"] / 2 + 120, box["y"] + box["height"] / 2 + 40, steps=5)
+    page.mouse.up()
+    panned = [float(v) for v in page.get_attribute("#map-view", "viewBox").split()]
+    assert panned[0] < zoomed[0] and panned[2] == zoomed[2]
+    page.click("#zoom-fit")
+    assert page.get_attribute("#map-view", "viewBox") == "0 0 1000 1000"
+    with page.expect_download() as dl:
+        page.click("#download-link")
+    path = dl.value.path()
+    import json
+
+    fc = json.loads(Path(path).read_text())
+    assert fc["type"] == "FeatureCollection" and fc["regionmap"]["frame"] == "map"
+    assert dl.value.suggested_filename == "Office.geojson"
