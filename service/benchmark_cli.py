@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     ev.add_argument("--seeds", default="0", help="spectral: comma-separated seeds; results per seed")
     ev.add_argument("--loo", action="store_true",
                     help="leave-one-out choice of threshold and door_max_m (mi_clearance) or threshold (mi)")
-    ev.set_defaults(func=_evaluate)
+    ev.set_defaults(run=_evaluate)
 
     be = sub.add_parser("bench", help="stage timings on a benchmark folder, scaling to 10000x10000, stability",
                         description="Prints per-map stage timings (best of 3), their median and maximum; with "
@@ -61,7 +61,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     be.add_argument("--scaling", action="store_true")
     be.add_argument("--stability", action="store_true")
     be.add_argument("--json", type=Path, metavar="FILE")
-    be.set_defaults(func=_bench)
+    be.set_defaults(run=_bench)
 
 
 def _evaluate(args: argparse.Namespace) -> int:

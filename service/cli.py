@@ -181,7 +181,10 @@ def _add_map_command(sub: Any, name: str, help_text: str, description: str) -> a
 
 
 def _register_benchmark_commands(sub: Any) -> None:
-    """Reserved for ``regionmap evaluate`` and ``regionmap bench`` (service/benchmark.py registers them)."""
+    """``regionmap evaluate`` and ``regionmap bench`` (service/benchmark_cli.py)."""
+    from .benchmark_cli import register
+
+    register(sub)
 
 
 def build_parser() -> argparse.ArgumentParser:
