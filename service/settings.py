@@ -83,7 +83,9 @@ class Settings:
         """
         env = os.environ if environ is None else environ
         known = {f.name: f for f in fields(cls)}
-        given = {k[len(PREFIX):].lower(): v for k, v in env.items() if k.startswith(PREFIX) and v != ""}
+        # REGIONMAP_TEST_* belong to the test suite (e.g. the PostgreSQL URL CI hands it), not to the server
+        given = {k[len(PREFIX):].lower(): v for k, v in env.items()
+                 if k.startswith(PREFIX) and not k.startswith(PREFIX + "TEST_") and v != ""}
         unknown = sorted(PREFIX + k.upper() for k in given if k not in known)
         if unknown:
             accepted = sorted(PREFIX + k.upper() for k in known)

@@ -29,6 +29,7 @@ def test_defaults() -> None:
         ({"REGIONMAP_API_TOKEN": "0123456789abcdef"}, "api_token", "0123456789abcdef"),
         ({"REGIONMAP_PORT": ""}, "port", 8000),  # empty counts as unset
         ({"OTHER_PORT": "1"}, "port", 8000),  # other prefixes are not ours
+        ({"REGIONMAP_TEST_POSTGRES_URL": "postgresql://x"}, "port", 8000),  # the test suite's, not ours
     ],
 )
 def test_each_variable(env: dict[str, str], field: str, value: object) -> None:
