@@ -107,8 +107,12 @@ maps_router = APIRouter(prefix="/v1", tags=["maps"])
 # ---- request helpers
 
 
-def _if_match(request: Request, info: MapInfo, *, required: bool) -> int:
-    """The version the client based its write on (the current one for ``*`` or, when allowed, none)."""
+def _if_match(request: Request, info: MapInfo, *, required: bool) -> int | None:
+    """The version the client based its write on; None for ``If-Match: *`` or (when allowed) no header.
+
+    A matching tag is returned, not just accepted: the store checks it again inside the
+    write transaction, so a write landing in between still answers 412.
+    """
     current = info.version
     header = request.headers.get("if-match")
     if header is None:
@@ -117,10 +121,10 @@ def _if_match(request: Request, info: MapInfo, *, required: bool) -> int:
                 f'send If-Match with the map\'s ETag (now "{current}", from GET /v1/maps/{{id}} or '
                 "/regions), or If-Match: * to write whatever the version"
             )
-        return current
+        return None
     values = [v.strip() for v in header.split(",") if v.strip()]
     if "*" in values:
-        return current
+        return None
     for v in values:
         tag = v.removeprefix("W/").strip('"')
         if tag.isdigit() and int(tag) == current:
@@ -473,7 +477,7 @@ async def resegment_map(
     too (query: ``frame``, ``simplify_m``, ``convex_parts``)."""
     options = _output_options(request.query_params.multi_items())
     lab = await run_in_threadpool(store.labelling, map_id)
-    expected = _if_match(request, lab.map, required=False)
+    expected = _if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
     old = lab.segmentation
     method = body.method or old.method
     spec = get_method(method)
@@ -507,7 +511,7 @@ async def resegment_map(
 def merge(map_id: int, body: MergeRequest, request: Request, store: StoreDep) -> dict[str, Any]:
     """Join two or more regions into one; of their names, the one of the largest region stays."""
     lab = store.labelling(map_id)
-    expected = _if_match(request, lab.map, required=False)
+    expected = _if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
     new = edits.merge_regions(lab.segmentation, [_index(lab, r) for r in body.regions])
     return _apply(store, lab, new, reason="merge", expected=expected)
 
@@ -523,7 +527,7 @@ def split(map_id: int, body: SplitRequest, request: Request, store: StoreDep) ->
     """Split one region along the tree it was cut from: in two at its weakest link, or at a given
     ``threshold``. Its name goes to the larger part."""
     lab = store.labelling(map_id)
-    expected = _if_match(request, lab.map, required=False)
+    expected = _if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
     index = _index(lab, body.region)
     if body.threshold is not None:
         new = resegment(lab.segmentation, threshold=body.threshold, region=index)

@@ -394,8 +394,10 @@ class Store:
 
     # ---- reads
 
-    def _map_row(self, s: Session, map_id: int) -> _Map:
-        row = s.get(_Map, map_id)
+    def _map_row(self, s: Session, map_id: int, *, lock: bool = False) -> _Map:
+        # lock: SELECT ... FOR UPDATE, so a writer's read of the version holds until it commits
+        # (PostgreSQL; SQLite's BEGIN IMMEDIATE already serialises writers)
+        row = s.get(_Map, map_id, with_for_update=lock or None)
         if row is None:
             raise MapNotStoredError(f"no map with id {map_id}")
         return row
@@ -570,7 +572,7 @@ class Store:
         if unknown:
             raise ValueError(f"unknown region field(s) {unknown}")
         with self._write() as s:
-            row = self._map_row(s, map_id)
+            row = self._map_row(s, map_id, lock=True)
             if expected_version is not None and row.version != expected_version:
                 raise VersionMismatchError(map_id, expected_version, row.version)
             seg_row = self._seg_row(s, row)
@@ -607,7 +609,7 @@ class Store:
         ``expected_version`` (the version the new labelling was computed from)."""
         now = _now()
         with self._write() as s:
-            row = self._map_row(s, map_id)
+            row = self._map_row(s, map_id, lock=True)
             if row.version != expected_version:
                 raise VersionMismatchError(map_id, expected_version, row.version)
             revision = row.revision + 1
@@ -621,7 +623,7 @@ class Store:
     def delete_map(self, map_id: int, *, expected_version: int | None = None) -> None:
         """Delete a map with every segmentation and name it has."""
         with self._write() as s:
-            row = self._map_row(s, map_id)
+            row = self._map_row(s, map_id, lock=True)
             if expected_version is not None and row.version != expected_version:
                 raise VersionMismatchError(map_id, expected_version, row.version)
             seg_ids = select(_Segmentation.id).where(_Segmentation.map_id == map_id)
