@@ -16,7 +16,6 @@ from pathlib import Path
 import httpx
 import pytest
 import sqlalchemy
-
 from _server import ROOT, ServerProcess
 
 pytestmark = pytest.mark.e2e
