@@ -164,7 +164,9 @@ async def read_job(request: Request, settings: Settings) -> Job:
         options, _ = parse_options(query, load_keys_allowed=False)
         data = await request.body()
         if not data.strip():
-            raise MapFormatError("the application/json body is empty; send a nav_msgs/OccupancyGrid message as JSON")
+            raise MapFormatError(
+                "the application/json body is empty; send a nav_msgs/OccupancyGrid message as JSON"
+            )
         source = MapSource("occupancy_json", data)
     else:
         options, load_texts = parse_options(query, load_keys_allowed=True)
