@@ -1,0 +1,103 @@
+"""Schemathesis against the service's own OpenAPI schema: no 5xx, no answer outside the schema.
+
+Every operation of ``/openapi.json`` gets generated requests, valid and invalid (bounded:
+``REGIONMAP_SCHEMATHESIS_EXAMPLES`` per operation, default 25, derandomized), and every
+answer is checked against what the schema declares: status code, content type,
+headers, body. The app runs in-process (ASGI) with its worker pool, started once.
+
+:data:`KNOWN` lists the failures found and not yet fixed, each with the file that must
+change; they are strict xfails, so an entry that starts passing must be removed.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+schemathesis = pytest.importorskip("schemathesis", reason="pip install schemathesis (the test extra)")
+
+from hypothesis import HealthCheck, Phase, settings  # noqa: E402
+
+from service.app import create_app  # noqa: E402
+from service.settings import Settings  # noqa: E402
+
+_EXAMPLES = int(os.environ.get("REGIONMAP_SCHEMATHESIS_EXAMPLES", "25"))
+
+# Small limits keep generated maps cheap (a 413 is declared in the schema too); a fresh store per
+# run, so that the same requests meet the same state.
+_DB = Path(tempfile.mkdtemp(prefix="regionmap-schemathesis-")) / "maps.db"
+app = create_app(Settings(max_body_bytes=1 << 20, max_pixels=250_000, request_timeout_s=20.0,
+                          database_url=f"sqlite:///{_DB}"))
+schema = schemathesis.openapi.from_asgi("/openapi.json", app)
+schemathesis.serializer.alias("image/x-portable-graymap", "application/octet-stream")  # raw bytes, like PNG
+
+_VALIDATION_422 = ("422 from FastAPI's own request validation is documented as HTTPValidationError (detail: "
+                   "array) but service/errors.py answers {type, detail: string}; declare 422 as ErrorPublic "
+                   "on the /v1/maps routes (service/maps_api.py)")
+_NOT_FOUND = "404 for an unknown map id is not documented (service/maps_api.py responses=)"
+_ALLOW = ("405 on OPTIONS lists one method in Allow: Starlette matches one APIRoute per method, and RFC 9110 "
+          "wants every method of the resource (service/app.py or service/maps_api.py)")
+_ROUTE_COLLISION = ("PATCH /v1/maps/{map_id}/regions/{region_id} also matches /regions/merge and "
+                    "/regions/split, so an undeclared PATCH there is 422 instead of 405; declare "
+                    "{region_id:int} (service/maps_api.py)")
+_ID_OVERFLOW = ("a map id past 2^63 reaches SQLite and raises OverflowError, a 500 (service/maps_api.py, "
+                "service/store.py); bound the path parameter, Path(ge=1, le=2**63 - 1), or answer 404")
+_POST_422 = "POST /v1/maps documents only 201; its 422 (name missing, bad map) is not declared"
+
+# Operations that fail now, and why (the first failures Hypothesis stopped at; there may be more).
+# Each is a strict xfail: once it passes, remove it here so that it stays held to its schema.
+KNOWN: dict[str, str] = {
+    "POST /v1/maps": f"{_ALLOW}; {_POST_422}",
+    "GET /v1/maps": _VALIDATION_422,
+    "GET /v1/maps/{map_id}": f"{_ALLOW}; {_VALIDATION_422}; {_NOT_FOUND}",
+    "DELETE /v1/maps/{map_id}": f"{_VALIDATION_422}; {_NOT_FOUND}",
+    "GET /v1/maps/{map_id}/regions": f"{_VALIDATION_422}; {_NOT_FOUND}",
+    "PATCH /v1/maps/{map_id}/regions/{region_id}": f"{_VALIDATION_422}; {_NOT_FOUND}",
+    "POST /v1/maps/{map_id}/segmentation": f"{_VALIDATION_422}; {_NOT_FOUND}",
+    "POST /v1/maps/{map_id}/regions/merge": f"{_ROUTE_COLLISION}; {_VALIDATION_422}; {_NOT_FOUND}",
+    "POST /v1/maps/{map_id}/regions/split": f"{_ROUTE_COLLISION}; {_VALIDATION_422}; {_NOT_FOUND}",
+    "GET /v1/maps/{map_id}/image.png": f"{_NOT_FOUND}; {_ID_OVERFLOW}",
+}
+
+
+@pytest.fixture(autouse=True)
+def _known_failure(request: pytest.FixtureRequest) -> None:
+    label = request.node.name.partition("[")[2].rstrip("]")
+    if label in KNOWN:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=KNOWN[label]))
+
+
+def _wait_until_ready() -> None:
+    """Poll /readyz until 200: it answers 503 (documented) while the workers start.
+
+    Schemathesis stops the app's lifespan after each test function and starts it again on
+    the next request, so each operation's run begins with the worker processes starting.
+    """
+    pool = app.state.regionmap.pool
+    if pool is not None and pool.ready:
+        return
+    ready = schema["/readyz"]["GET"]
+    deadline = time.monotonic() + 60
+    while ready.Case().call().status_code != 200:
+        assert time.monotonic() < deadline, "the worker processes did not start within 60 s"
+        time.sleep(0.1)
+
+
+@schema.parametrize()
+@settings(
+    max_examples=_EXAMPLES,
+    deadline=None,
+    suppress_health_check=list(HealthCheck),
+    phases=[Phase.explicit, Phase.generate],
+    derandomize=True,  # the same requests on every CI run
+)
+def test_api_conforms_to_its_schema(case: schemathesis.Case) -> None:
+    # positive_data_acceptance wants every schema-valid request accepted; but a schema-valid
+    # multipart "yaml" part is any bytes, and k (spectral) or resolution (bare images only)
+    # depend on other parameters, which OpenAPI cannot say. Those 422s are right.
+    _wait_until_ready()
+    case.call_and_validate(excluded_checks=[schemathesis.checks.positive_data_acceptance])
