@@ -141,9 +141,9 @@ def _cut_mi(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
 
 def _label_clearance(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
     t0 = time.perf_counter()
-    dist = clearance.clearance(g.free, g.grid.resolution)
-    w = clearance.bottlenecks(g.qt, dist, g.i, g.j)
-    peak = clearance.peaks(g.qt, dist)
+    cmap = clearance.clearance(g.free, g.grid.resolution, finest=g.qt.finest)
+    w = clearance.bottlenecks(g.qt, cmap, g.i, g.j)
+    peak = clearance.peaks(g.qt, cmap)
     if p["mi_weight"] > 0:
         w = w + p["mi_weight"] * mi.mutual_information(g.adj, g.i, g.j)
     t1 = time.perf_counter()

@@ -18,6 +18,8 @@ the smaller side, so a narrowing counts only relative to the rooms it joins.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import cv2
 import numpy as np
 import scipy.sparse as sp
@@ -28,27 +30,46 @@ from .errors import ParameterError
 from .quadtree import Quadtree
 from .result import Tree
 
-__all__ = ["clearance", "bottlenecks", "peaks", "persistence_cut", "absorb_clutter"]
+__all__ = ["ClearanceMap", "clearance", "bottlenecks", "peaks", "persistence_cut", "absorb_clutter"]
 
 
-def clearance(free: NDArray[np.bool_], resolution: float) -> NDArray[np.float32]:
-    """Euclidean distance (metres) from every free cell to the nearest non-free cell."""
-    return cv2.distanceTransform(free.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE) * np.float32(
-        resolution
-    )
+@dataclass(frozen=True, eq=False)
+class ClearanceMap:
+    """Clearance (metres) of every grid cell over the extent of the leaf-id raster.
+
+    The grid is padded with non-free cells up to a whole number of finest nodes, so
+    that finest-node blocks of ``dist`` line up with the leaf-id raster.
+    """
+
+    dist: NDArray[np.float32]
 
 
-def _cropped(qt: Quadtree, d: NDArray[np.float32]) -> tuple[NDArray[np.int64], NDArray[np.float32]]:
-    """The leaf-id raster cut to the grid's extent, and the clearance padded to match."""
+def clearance(free: NDArray[np.bool_], resolution: float, *, finest: int = 1) -> ClearanceMap:
+    """Euclidean distance (metres) from every free cell to the nearest non-free cell.
+
+    OpenCV's 5x5-mask distance transform: within 2 % of the exact Euclidean distance
+    and measured to give the same segmentation on the benchmark as the exact one.
+    (Computing it on 2x2 blocks instead took a quarter of the time but cost 0.3 to
+    0.4 points of precision.)
+    """
+    h, w = -(-free.shape[0] // finest) * finest, -(-free.shape[1] // finest) * finest
+    padded = np.zeros((h, w), np.uint8)
+    padded[: free.shape[0], : free.shape[1]] = free
+    dist = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_5)
+    dist *= np.float32(resolution)
+    return ClearanceMap(dist)
+
+
+def _ids(qt: Quadtree, cm: ClearanceMap) -> NDArray[np.int64]:
+    """The leaf-id raster cut to the clearance map's extent."""
     s = qt.finest
-    h, w = -(-d.shape[0] // s), -(-d.shape[1] // s)
-    out = np.zeros((h * s, w * s), np.float32)
-    out[: d.shape[0], : d.shape[1]] = d
-    return qt.leaf_ids[:h, :w], out
+    return qt.leaf_ids[: cm.dist.shape[0] // s, : cm.dist.shape[1] // s]
 
 
 def _max_every(a: NDArray[np.float32], step: int, axis: int) -> NDArray[np.float32]:
     """Maximum over consecutive groups of ``step`` entries along ``axis`` (length divisible by step)."""
+    if step == 1:
+        return a
     pick = (lambda k: a[k::step]) if axis == 0 else (lambda k: a[:, k::step])
     out = pick(0).copy()
     for k in range(1, step):
@@ -57,16 +78,15 @@ def _max_every(a: NDArray[np.float32], step: int, axis: int) -> NDArray[np.float
 
 
 def bottlenecks(
-    qt: Quadtree, dist: NDArray[np.float32], i: NDArray[np.int64], j: NDArray[np.int64]
+    qt: Quadtree, cm: ClearanceMap, i: NDArray[np.int64], j: NDArray[np.int64]
 ) -> NDArray[np.float64]:
     """Largest clearance across the common edge of every link ``(i[e], j[e])``, metres.
 
     A crossing between two grid cells on either side of the edge has the clearance
     of the lower of the two; the link's bottleneck is the best crossing.
     """
-    s = qt.finest
-    ids, d = _cropped(qt, dist)
-    h, w = ids.shape
+    ids, s = _ids(qt, cm), qt.finest
+    d = cm.dist
     n = len(qt.leaves)
     across_cols = _max_every(np.minimum(d[:, s - 1 :: s][:, :-1], d[:, s::s]), s, 0)
     across_rows = _max_every(np.minimum(d[s - 1 :: s, :][:-1, :], d[s::s, :]), s, 1)
@@ -86,12 +106,10 @@ def bottlenecks(
     return val[pos] if len(key) else np.zeros(len(i))
 
 
-def peaks(qt: Quadtree, dist: NDArray[np.float32]) -> NDArray[np.float64]:
+def peaks(qt: Quadtree, cm: ClearanceMap) -> NDArray[np.float64]:
     """Largest clearance inside every leaf, metres."""
-    s = qt.finest
-    ids, d = _cropped(qt, dist)
-    h, w = ids.shape
-    block = _max_every(_max_every(d, s, 1), s, 0)
+    ids, s = _ids(qt, cm), qt.finest
+    block = _max_every(_max_every(cm.dist, s, 1), s, 0)
     out = np.zeros(len(qt.leaves), np.float64)
     inside = ids >= 0
     np.maximum.at(out, ids[inside], block[inside].astype(np.float64))

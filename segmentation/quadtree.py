@@ -165,6 +165,15 @@ def _quads(a: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], ...]:
     return a[0::2, 0::2], a[0::2, 1::2], a[1::2, 0::2], a[1::2, 1::2]
 
 
+def _upsample2(a: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Every entry repeated into a 2x2 block."""
+    out = np.empty((2 * a.shape[0], 2 * a.shape[1]), a.dtype)
+    for dy in (0, 1):
+        for dx in (0, 1):
+            out[dy::2, dx::2] = a
+    return out
+
+
 def _leaf_masks(state: NDArray[np.int8]) -> list[NDArray[np.bool_]]:
     """Per level (0 = finest), the mask of nodes that are free leaves."""
     states = [state]
@@ -179,9 +188,10 @@ def _leaf_masks(state: NDArray[np.int8]) -> list[NDArray[np.bool_]]:
     for level, s in enumerate(states):
         is_full = s == _FULL
         if level + 1 < len(states):
-            parent = states[level + 1]
-            parent_mixed = np.repeat(np.repeat(parent == _MIXED, 2, axis=0), 2, axis=1)
-            is_full &= parent_mixed
+            parent_mixed = states[level + 1] == _MIXED
+            for dy in (0, 1):
+                for dx in (0, 1):
+                    is_full[dy::2, dx::2] &= parent_mixed
         masks.append(is_full)
     return masks
 
@@ -213,6 +223,6 @@ def _collect(
     ids = np.full((1, 1), -1, dtype=np.int64)
     for level in range(len(masks) - 1, -1, -1):
         if ids.shape != masks[level].shape:
-            ids = np.repeat(np.repeat(ids, 2, axis=0), 2, axis=1)
+            ids = _upsample2(ids)
         ids[masks[level]] = rank[starts[level] : starts[level + 1]]
     return Leaves(row=row, col=col, size=size), ids

@@ -22,13 +22,13 @@ def paint_leaves(qt: Quadtree, leaf_labels: NDArray[np.int64], shape: tuple[int,
     h = -(-shape[0] // qt.finest)
     w = -(-shape[1] // qt.finest)
     coarse = coarse[:h, :w]
-    if qt.finest > 1:
-        coarse = np.repeat(np.repeat(coarse, qt.finest, axis=0), qt.finest, axis=1)
+    if qt.finest > 1:  # nearest-neighbour upscaling by a whole factor repeats every node exactly
+        coarse = cv2.resize(coarse, (w * qt.finest, h * qt.finest), interpolation=cv2.INTER_NEAREST_EXACT)
     return np.ascontiguousarray(coarse[: shape[0], : shape[1]])
 
 
 def fill_free(
-    labels: NDArray[np.int32], free: NDArray[np.bool_], *, max_steps: int
+    labels: NDArray[np.int32], free: NDArray[np.bool_], *, max_steps: int, tile: int = 512
 ) -> NDArray[np.int32]:
     """Give unlabelled free cells the label of a region they reach through free space.
 
@@ -36,26 +36,42 @@ def fill_free(
     Euclidean, nearest region, so labels do not leak through thin walls), at most
     ``max_steps`` steps; where two regions reach a cell in the same step the larger
     label wins, deterministically. Cells not reached stay ``NO_REGION``.
+
+    The work is done tile by tile, each tile with a margin of ``max_steps + 1``
+    cells: within that many steps nothing outside the margin can reach the tile, so
+    the result is the same as growing the whole raster at once, with the working set
+    in cache and the tiles without unlabelled free cells skipped.
     """
     out = labels.copy()
     todo = free & (out == NO_REGION)
     if not todo.any() or not (out != NO_REGION).any():
         return out
-    rows = np.nonzero(free.any(axis=1))[0]
-    cols = np.nonzero(free.any(axis=0))[0]
-    r0, r1 = max(rows[0] - 1, 0), rows[-1] + 2
-    c0, c1 = max(cols[0] - 1, 0), cols[-1] + 2
-    win = out[r0:r1, c0:c1]
-    todo_w = todo[r0:r1, c0:c1]
-    big = int(win.max()) >= 65535
-    cur = np.ascontiguousarray(win, dtype=np.float32 if big else np.uint16)
-    todo_u8 = todo_w.astype(np.uint8)
+    big = int(out.max()) >= 65535
+    h, w = out.shape
+    margin = max_steps + 1
+    ty, tx = -(-h // tile), -(-w // tile)
+    padded = np.zeros((ty * tile, tx * tile), bool)
+    padded[:h, :w] = todo
+    busy = padded.reshape(ty, tile, tx, tile).any(axis=(1, 3))
+    for by, bx in zip(*np.nonzero(busy), strict=True):
+        y0, x0 = by * tile, bx * tile
+        y1, x1 = min(y0 + tile, h), min(x0 + tile, w)
+        wy0, wx0 = max(y0 - margin, 0), max(x0 - margin, 0)
+        wy1, wx1 = min(y1 + margin, h), min(x1 + margin, w)
+        # read the unfilled labels: cells filled in an earlier tile must not seed this one early
+        cur = np.ascontiguousarray(labels[wy0:wy1, wx0:wx1], dtype=np.float32 if big else np.uint16)
+        todo_u8 = todo[wy0:wy1, wx0:wx1].astype(np.uint8)
+        _grow(cur, todo_u8, max_steps)
+        out[y0:y1, x0:x1] = cur[y0 - wy0 : y1 - wy0, x0 - wx0 : x1 - wx0]
+    return out
+
+
+def _grow(cur: NDArray[np.generic], todo_u8: NDArray[np.uint8], max_steps: int) -> None:
+    """Grow labels into the ``todo`` cells in place, one 4-connected step at a time."""
     for _ in range(max_steps):
         grown = cv2.dilate(cur, _CROSS)
         reached = cv2.bitwise_and(todo_u8, (grown > 0).view(np.uint8))
         if not cv2.countNonZero(reached):
-            break
+            return
         cv2.copyTo(grown, reached, cur)
         cv2.subtract(todo_u8, reached, dst=todo_u8)
-    out[r0:r1, c0:c1] = cur.astype(np.int32)
-    return out

@@ -83,7 +83,7 @@ def test_clearance_bottleneck_at_a_door():
     qt = decompose(free, finest=1)
     adj = common_edges(qt, 0.05)
     i, j = edge_list(adj)
-    d = clearance(free, 0.05)
+    d = clearance(free, 0.05, finest=qt.finest)
     b = bottlenecks(qt, d, i, j)
     crossing = (qt.leaves.col[i] < 16) & (qt.leaves.col[j] + qt.leaves.size[j] > 16) | (
         (qt.leaves.col[j] < 16) & (qt.leaves.col[i] + qt.leaves.size[i] > 16))
