@@ -16,9 +16,9 @@ from .quadtree import Quadtree
 __all__ = ["common_edges", "edge_list"]
 
 
-def _pairs(a: NDArray[np.int64], b: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def _pairs(a: NDArray[np.int32], b: NDArray[np.int32]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     keep = (a >= 0) & (b >= 0) & (a != b)
-    return a[keep], b[keep]
+    return a[keep].astype(np.int64), b[keep].astype(np.int64)
 
 
 def common_edges(qt: Quadtree, resolution: float) -> sp.csr_array:

@@ -53,9 +53,9 @@ def clearance(free: NDArray[np.bool_], resolution: float, *, finest: int = 1) ->
     0.4 points of precision.)
     """
     h, w = -(-free.shape[0] // finest) * finest, -(-free.shape[1] // finest) * finest
-    padded = np.zeros((h, w), np.uint8)
-    padded[: free.shape[0], : free.shape[1]] = free
-    dist = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_5)
+    padded = np.zeros((h + 2, w + 2), np.uint8)  # the edge of the map counts as an obstacle
+    padded[1 : free.shape[0] + 1, 1 : free.shape[1] + 1] = free
+    dist = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_5)[1:-1, 1:-1]
     dist *= np.float32(resolution)
     return ClearanceMap(dist)
 
@@ -93,7 +93,7 @@ def bottlenecks(
     keys, vals = [], []
     for a, b, v in ((ids[:, :-1], ids[:, 1:], across_cols), (ids[:-1, :], ids[1:, :], across_rows)):
         k = (a >= 0) & (b >= 0) & (a != b)
-        lo, hi = np.minimum(a[k], b[k]), np.maximum(a[k], b[k])
+        lo, hi = np.minimum(a[k], b[k]).astype(np.int64), np.maximum(a[k], b[k]).astype(np.int64)
         keys.append(lo * n + hi)
         vals.append(v[k])
     key = np.concatenate(keys)

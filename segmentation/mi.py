@@ -91,7 +91,7 @@ def corner_contacts(qt: Quadtree, resolution: float) -> sp.csr_array:
     for a, b in ((ids[:-1, :-1], ids[1:, 1:]), (ids[:-1, 1:], ids[1:, :-1])):
         a, b = a.ravel(), b.ravel()
         keep = (a >= 0) & (b >= 0) & (a != b)
-        pairs.append((a[keep], b[keep]))
+        pairs.append((a[keep].astype(np.int64), b[keep].astype(np.int64)))
     a = np.concatenate([p[0] for p in pairs])
     b = np.concatenate([p[1] for p in pairs])
     mat = sp.coo_array((np.ones(a.shape), (a, b)), shape=(n, n)).tocsr()

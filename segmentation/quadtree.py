@@ -47,15 +47,15 @@ class Quadtree:
     levels : int
         The padded square has side ``2**levels`` grid cells; the tree depth is
         ``levels - log2(finest)``.
-    leaf_ids : ndarray of int64, shape (M, M)
-        Leaf index per finest node (``M = 2**levels / finest``), -1 where no free
-        leaf is; row 0 at the bottom.
+    leaf_ids : ndarray of int32, shape (ceil(H / finest), ceil(W / finest))
+        Leaf index per finest node over the grid's extent, -1 where no free leaf
+        is; row 0 at the bottom.
     """
 
     leaves: Leaves
     finest: int
     levels: int
-    leaf_ids: NDArray[np.int64]
+    leaf_ids: NDArray[np.int32]
 
     @property
     def max_depth(self) -> int:
@@ -141,7 +141,7 @@ def decompose(
         state[(state == _MIXED) & (2 * counts > finest * finest)] = _FULL
     state[state == _MIXED] = _EMPTY
     leaf_masks = _leaf_masks(state)
-    leaves, leaf_ids = _collect(leaf_masks, finest, max_leaves)
+    leaves, leaf_ids = _collect(leaf_masks, finest, max_leaves, free.shape)
     return Quadtree(leaves=leaves, finest=finest, levels=levels, leaf_ids=leaf_ids)
 
 
@@ -165,7 +165,7 @@ def _quads(a: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], ...]:
     return a[0::2, 0::2], a[0::2, 1::2], a[1::2, 0::2], a[1::2, 1::2]
 
 
-def _upsample2(a: NDArray[np.int64]) -> NDArray[np.int64]:
+def _upsample2(a: NDArray[np.int32]) -> NDArray[np.int32]:
     """Every entry repeated into a 2x2 block."""
     out = np.empty((2 * a.shape[0], 2 * a.shape[1]), a.dtype)
     for dy in (0, 1):
@@ -197,8 +197,8 @@ def _leaf_masks(state: NDArray[np.int8]) -> list[NDArray[np.bool_]]:
 
 
 def _collect(
-    masks: list[NDArray[np.bool_]], finest: int, max_leaves: int | None
-) -> tuple[Leaves, NDArray[np.int64]]:
+    masks: list[NDArray[np.bool_]], finest: int, max_leaves: int | None, shape: tuple[int, int]
+) -> tuple[Leaves, NDArray[np.int32]]:
     n = sum(int(mk.sum()) for mk in masks)
     if max_leaves is not None and n > max_leaves:
         raise ComputeLimitError(
@@ -220,9 +220,13 @@ def _collect(
     rank = np.empty(n, dtype=np.int64)
     rank[order] = np.arange(n)
     starts = np.cumsum([0] + [int(mk.sum()) for mk in masks])
-    ids = np.full((1, 1), -1, dtype=np.int64)
+    # top-down, each level cut to the nodes that overlap the grid (padding holds no leaf)
+    ids = np.full((1, 1), -1, dtype=np.int32)
     for level in range(len(masks) - 1, -1, -1):
-        if ids.shape != masks[level].shape:
-            ids = _upsample2(ids)
-        ids[masks[level]] = rank[starts[level] : starts[level + 1]]
+        node = finest << level
+        h, w = -(-shape[0] // node), -(-shape[1] // node)
+        if ids.shape != (h, w):
+            ids = _upsample2(ids)[:h, :w]
+        mk = masks[level][:h, :w]
+        ids[mk] = rank[starts[level] : starts[level + 1]]
     return Leaves(row=row, col=col, size=size), ids

@@ -19,9 +19,7 @@ def paint_leaves(qt: Quadtree, leaf_labels: NDArray[np.int64], shape: tuple[int,
     ids = qt.leaf_ids
     lut = np.concatenate([[NO_REGION], np.asarray(leaf_labels, np.int64) + 1]).astype(np.int32)
     coarse = lut[ids + 1]
-    h = -(-shape[0] // qt.finest)
-    w = -(-shape[1] // qt.finest)
-    coarse = coarse[:h, :w]
+    h, w = coarse.shape
     if qt.finest > 1:  # nearest-neighbour upscaling by a whole factor repeats every node exactly
         coarse = cv2.resize(coarse, (w * qt.finest, h * qt.finest), interpolation=cv2.INTER_NEAREST_EXACT)
     return np.ascontiguousarray(coarse[: shape[0], : shape[1]])
