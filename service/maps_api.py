@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, FastAPI, Query, Request, Response
+from fastapi import Path as FastApiPath
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
@@ -49,6 +50,7 @@ from .maps_schemas import (
 )
 from .params import OUTPUT_PARAMS, from_text
 from .routes import PoolDep, StateDep
+from .schemas import ErrorPublic
 from .settings import Settings
 from .store import CATEGORIES, DEFAULT_DATABASE_URL, Labelling, MapInfo, Store, VersionMismatchError
 
@@ -86,6 +88,9 @@ def get_store(request: Request) -> Store:
 
 
 StoreDep = Annotated[Store, Depends(get_store)]
+MAX_ID = 2**62  # ids are 64-bit integers in both databases; larger ones cannot exist
+MapId = Annotated[int, FastApiPath(ge=1, le=MAX_ID, description="the map's id")]
+RegionId = Annotated[int, FastApiPath(ge=1, le=MAX_ID, description="the region's stable id")]
 
 
 def require_write_token(request: Request, state: StateDep) -> None:
@@ -101,6 +106,26 @@ def require_write_token(request: Request, state: StateDep) -> None:
 
 
 _WRITE = [Depends(require_write_token)]
+_TEXT = {
+    401: "API token missing (only when the server has one)",
+    403: "API token wrong",
+    404: "no such map, or no such region in its current segmentation",
+    412: "If-Match names an older version of the map: fetch it again",
+    413: "body, map (pixels) or quadtree (leaves) larger than the server's limits",
+    415: "unsupported Content-Type; the detail lists the accepted ones",
+    422: "malformed map, request or parameter; the detail says which and what is accepted",
+    428: "If-Match missing (send the map's ETag, or *)",
+    503: "time limit passed or worker died; retry later",
+}
+
+
+def _errors(*codes: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` for these error codes: every error body is ``{type, detail}``."""
+    return {c: {"model": ErrorPublic, "description": _TEXT[c]} for c in codes}
+
+
+_READ_ERRORS = _errors(404, 422)
+_WRITE_ERRORS = _errors(401, 403, 404, 412, 422)
 maps_router = APIRouter(prefix="/v1", tags=["maps"])
 
 
@@ -374,6 +399,7 @@ def list_categories() -> dict[str, Any]:
     status_code=201,
     response_model=MapPublic,
     dependencies=_WRITE,
+    responses={**_errors(401, 403, 413, 415, 422, 503)},
 )
 async def create_map(request: Request, state: StateDep, pool: PoolDep, store: StoreDep) -> JSONResponse:
     """Upload a map exactly as for ``POST /v1/segment`` (multipart YAML + image, a bare PNG/PGM, or
@@ -398,32 +424,34 @@ async def create_map(request: Request, state: StateDep, pool: PoolDep, store: St
     )
 
 
-@maps_router.get("/maps", summary="List stored maps", response_model=MapListPublic)
+@maps_router.get("/maps", summary="List stored maps", response_model=MapListPublic, responses=_errors(422))
 def list_maps(
     store: StoreDep,
     robot_id: str | None = None,
     limit: Annotated[int, Query(ge=1, le=1000)] = 100,
-    offset: Annotated[int, Query(ge=0)] = 0,
+    offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
 ) -> dict[str, Any]:
     """Maps by id, optionally only those of one robot/fleet."""
     maps = store.list_maps(robot_id=robot_id, limit=limit, offset=offset)
     return {"maps": [_public(m) for m in maps], "limit": limit, "offset": offset}
 
 
-@maps_router.get("/maps/{map_id}", summary="A stored map", response_model=MapPublic)
-def get_map(map_id: int, store: StoreDep, response: Response) -> dict[str, Any]:
+@maps_router.get(
+    "/maps/{map_id:int}", summary="A stored map", response_model=MapPublic, responses=_READ_ERRORS
+)
+def get_map(map_id: MapId, store: StoreDep, response: Response) -> dict[str, Any]:
     info = store.get_map(map_id)
     response.headers.update(_etag(info.version))
     return _public(info)
 
 
 @maps_router.get(
-    "/maps/{map_id}/regions",
+    "/maps/{map_id:int}/regions",
     summary="The regions with their names (GeoJSON)",
     response_class=JSONResponse,
-    responses={200: {"content": {"application/geo+json": {}}}},
+    responses={200: {"content": {"application/geo+json": {}}}, **_READ_ERRORS},
 )
-def get_regions(map_id: int, request: Request, store: StoreDep) -> JSONResponse:
+def get_regions(map_id: MapId, request: Request, store: StoreDep) -> JSONResponse:
     """The FeatureCollection of ``POST /v1/segment`` with ``name``, ``category`` and the stored
     ``region_id`` in each region's properties. Query: ``frame`` (map | pixel), ``simplify_m``,
     ``convex_parts``. The ETag is the map's version (send it back as If-Match when naming)."""
@@ -435,13 +463,19 @@ def get_regions(map_id: int, request: Request, store: StoreDep) -> JSONResponse:
 
 
 @maps_router.patch(
-    "/maps/{map_id}/regions/{region_id}",
+    "/maps/{map_id:int}/regions/{region_id:int}",
     summary="Name a region",
     response_model=RegionUpdatedPublic,
     dependencies=_WRITE,
+    responses={**_WRITE_ERRORS, **_errors(428)},
 )
 def update_region(
-    map_id: int, region_id: int, body: RegionUpdate, request: Request, store: StoreDep, response: Response
+    map_id: MapId,
+    region_id: RegionId,
+    body: RegionUpdate,
+    request: Request,
+    store: StoreDep,
+    response: Response,
 ) -> dict[str, Any]:
     """Set the region's ``name`` and/or ``category``. Needs ``If-Match: "<version>"`` (428 without,
     412 when the map changed since)."""
@@ -461,14 +495,15 @@ def update_region(
 
 
 @maps_router.post(
-    "/maps/{map_id}/segmentation",
+    "/maps/{map_id:int}/segmentation",
     summary="Re-segment, carrying names over",
     response_model=EditPublic,
     response_model_exclude_none=True,
     dependencies=_WRITE,
+    responses={**_WRITE_ERRORS, **_errors(503)},
 )
 async def resegment_map(
-    map_id: int, body: ResegmentRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+    map_id: MapId, body: ResegmentRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
 ) -> dict[str, Any]:
     """New method or parameters. Only a new ``threshold`` for the same tree method re-cuts the stored
     tree (fast: the page's slider); anything else segments the stored grid again. Each name moves to the
@@ -502,13 +537,14 @@ async def resegment_map(
 
 
 @maps_router.post(
-    "/maps/{map_id}/regions/merge",
+    "/maps/{map_id:int}/regions/merge",
     summary="Merge regions",
     response_model=EditPublic,
     response_model_exclude_none=True,
     dependencies=_WRITE,
+    responses=_WRITE_ERRORS,
 )
-def merge(map_id: int, body: MergeRequest, request: Request, store: StoreDep) -> dict[str, Any]:
+def merge(map_id: MapId, body: MergeRequest, request: Request, store: StoreDep) -> dict[str, Any]:
     """Join two or more regions into one; of their names, the one of the largest region stays."""
     lab = store.labelling(map_id)
     expected = _if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
@@ -517,13 +553,14 @@ def merge(map_id: int, body: MergeRequest, request: Request, store: StoreDep) ->
 
 
 @maps_router.post(
-    "/maps/{map_id}/regions/split",
+    "/maps/{map_id:int}/regions/split",
     summary="Split a region",
     response_model=EditPublic,
     response_model_exclude_none=True,
     dependencies=_WRITE,
+    responses=_WRITE_ERRORS,
 )
-def split(map_id: int, body: SplitRequest, request: Request, store: StoreDep) -> dict[str, Any]:
+def split(map_id: MapId, body: SplitRequest, request: Request, store: StoreDep) -> dict[str, Any]:
     """Split one region along the tree it was cut from: in two at its weakest link, or at a given
     ``threshold``. Its name goes to the larger part."""
     lab = store.labelling(map_id)
@@ -539,13 +576,13 @@ def split(map_id: int, body: SplitRequest, request: Request, store: StoreDep) ->
 
 
 @maps_router.get(
-    "/maps/{map_id}/image.png",
+    "/maps/{map_id:int}/image.png",
     summary="The map picture",
     response_class=Response,
-    responses={200: {"content": {"image/png": {}}}},
+    responses={200: {"content": {"image/png": {}}}, **_READ_ERRORS},
 )
 def get_image(
-    map_id: int,
+    map_id: MapId,
     store: StoreDep,
     regions: bool = True,
     labels: bool = True,
@@ -572,8 +609,14 @@ def get_image(
     return Response(bytes(png), media_type="image/png", headers=_etag(lab.map.version))
 
 
-@maps_router.delete("/maps/{map_id}", summary="Delete a map", status_code=204, dependencies=_WRITE)
-def delete_map(map_id: int, request: Request, store: StoreDep) -> Response:
+@maps_router.delete(
+    "/maps/{map_id:int}",
+    summary="Delete a map",
+    status_code=204,
+    dependencies=_WRITE,
+    responses=_WRITE_ERRORS,
+)
+def delete_map(map_id: MapId, request: Request, store: StoreDep) -> Response:
     """The map, its segmentations and its names; honours If-Match."""
     store.delete_map(map_id, expected_version=_if_match(request, store.get_map(map_id), required=False))
     return Response(status_code=204)

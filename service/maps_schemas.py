@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -40,6 +40,7 @@ Category = Literal[
 assert tuple(Category.__args__) == CATEGORIES  # type: ignore[attr-defined]  # one vocabulary
 
 _NAME_MAX = 200
+_ID_MAX = 2**62
 
 
 class _Request(BaseModel):
@@ -122,11 +123,13 @@ class ResegmentRequest(_Request):
 
 
 class MergeRequest(_Request):
-    regions: list[int] = Field(min_length=2, description="two or more region ids; they need not touch")
+    regions: list[Annotated[int, Field(ge=1, le=_ID_MAX)]] = Field(
+        min_length=2, max_length=10_000, description="two or more region ids; they need not touch"
+    )
 
 
 class SplitRequest(_Request):
-    region: int = Field(description="the region id to split")
+    region: int = Field(ge=1, le=_ID_MAX, description="the region id to split")
     threshold: float | None = Field(
         default=None,
         description="cut the region's tree at this threshold (the method's unit); default: "
