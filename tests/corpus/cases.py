@@ -173,10 +173,6 @@ def param(name: str, why: str, params: Params, status: int = 422, type_: str | N
 
 
 BAD, PARAM, BIG = "invalid_map", "invalid_parameter", "map_too_large"
-_SVC_EMPTY = ("service/inputs.py read_job sniffs the bytes before _image_source checks for an empty body, so "
-              "an empty image body is 'neither a PNG nor a PGM/PPM image' instead of 'empty'")
-_SVC_PARTS = ("service/inputs.py _read_form passes max_files=2 to request.form(), so a third file part is "
-              "Starlette's 400 'Too many files' before the service's own 422 listing the accepted parts")
 
 CASES: tuple[Case, ...] = (
     # --- PNG ------------------------------------------------------------------------------------
@@ -227,7 +223,7 @@ CASES: tuple[Case, ...] = (
     image("png_jpeg_bytes", "JPEG bytes labelled image/png", b"\xff\xd8\xff\xe0\x00\x10JFIF\x00" + b"\0" * 64,
           422, BAD, "neither", "PNG", "PGM"),
     image("png_empty_body", "image/png with an empty body (curl --data-binary @missing-file)", b"", 422, BAD,
-          "empty", xfail=_SVC_EMPTY),
+          "empty"),
     image("png_body_over_limit", "70 MiB image body: 413 while streaming", _junk_stream(70 << 20), 413,
           "body_too_large", "bytes"),
     # --- PGM / PPM ------------------------------------------------------------------------------
@@ -335,7 +331,6 @@ CASES: tuple[Case, ...] = (
          parts={YAML_PART: ("map.yaml", _YAML_OK.encode(), "application/yaml"),
                 IMAGE_PART: ("map.pgm", _ROOM_PGM, "image/x-portable-graymap")}),
     Case("multipart_extra_part", "an unexpected third part", 422, BAD, ("unknown multipart part",),
-         xfail=_SVC_PARTS,
          parts={YAML_PART: ("map.yaml", _YAML_OK.encode(), "application/yaml"),
                 IMAGE_PART: ("map.pgm", _ROOM_PGM, "image/x-portable-graymap"),
                 "thumbnail": ("t.png", _ROOM_PNG, "image/png")}),
