@@ -23,6 +23,8 @@ from numpy.typing import NDArray
 
 from segmentation import NO_REGION, ParameterError
 
+_DENSE_BINS = 1 << 24  # up to 16 M (old, new) label pairs are counted with one bincount
+
 __all__ = ["Overlap", "Move", "Drop", "CarryOver", "overlaps", "carry_over", "Region", "Plan", "plan_regions"]
 
 
@@ -118,9 +120,14 @@ def overlaps(old: NDArray[np.integer], new: NDArray[np.integer]) -> Overlap:
     b = new.ravel().astype(np.int64)
     n_old = int(a.max()) + 1 if a.size else 1
     n_new = int(b.max()) + 1 if b.size else 1
-    # sparse summing of (a, b) pairs: no dense n_old x n_new table for maps of thousands of regions
-    table = sp.coo_array((np.ones(a.size, np.int64), (a, b)), shape=(n_old, n_new)).tocsr()
-    table.sum_duplicates()
+    key = a * n_new + b
+    if n_old * n_new <= _DENSE_BINS:
+        counts = np.bincount(key, minlength=n_old * n_new)
+        pairs = np.flatnonzero(counts)
+        counts = counts[pairs]
+    else:  # thousands of regions on both sides: sort instead of a huge table of bins
+        pairs, counts = np.unique(key, return_counts=True)
+    table = sp.csr_array((counts.astype(np.int64), (pairs // n_new, pairs % n_new)), shape=(n_old, n_new))
     return Overlap(np.bincount(a, minlength=n_old), np.bincount(b, minlength=n_new), table)
 
 

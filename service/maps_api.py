@@ -19,9 +19,9 @@ from __future__ import annotations
 import hmac
 import threading
 from collections import OrderedDict
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, TypeVar, cast
 
 from fastapi import APIRouter, Depends, FastAPI, Query, Request, Response
 from fastapi import Path as FastApiPath
@@ -57,6 +57,7 @@ from .store import CATEGORIES, DEFAULT_DATABASE_URL, Labelling, MapInfo, Store, 
 __all__ = ["maps_router", "install_maps", "segment_grid"]
 
 STATIC = Path(__file__).with_name("static")
+T = TypeVar("T")
 _MAP_QUERY = ("name", "robot_id")
 _OUTPUT = {p.name: p for p in OUTPUT_PARAMS}
 
@@ -227,35 +228,36 @@ def _public(info: MapInfo) -> dict[str, Any]:
     }
 
 
-class _Shapes:
-    """A small per-process cache of polygon FeatureCollections by stored segmentation (rows never change)."""
+class _Lru:
+    """A small per-process cache of what is derived from stored rows that never change
+    (a segmentation revision, a map's grid): ids are never reused, so entries never go stale."""
 
-    def __init__(self, size: int = 16) -> None:
-        self._items: OrderedDict[tuple[Any, ...], dict[str, Any]] = OrderedDict()
+    def __init__(self, size: int) -> None:
+        self._items: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
         self._size = size
         self._lock = threading.Lock()
 
-    def get(self, key: tuple[Any, ...] | None, seg: Segmentation, options: dict[str, Any]) -> dict[str, Any]:
-        if key is not None:
-            with self._lock:
-                if key in self._items:
-                    self._items.move_to_end(key)
-                    return self._items[key]
-        fc = polygons.to_feature_collection(
-            seg,
-            frame=options["frame"],
-            simplify_m=options["simplify_m"],
-            convex_parts=options["convex_parts"],
-        )
-        if key is not None:
-            with self._lock:
-                self._items[key] = fc
-                while len(self._items) > self._size:
-                    self._items.popitem(last=False)
-        return fc
+    def get(self, key: tuple[Any, ...], compute: Callable[[], T]) -> T:
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return cast(T, self._items[key])
+        value = compute()
+        with self._lock:
+            self._items[key] = value
+            while len(self._items) > self._size:
+                self._items.popitem(last=False)
+        return value
 
 
-_SHAPES = _Shapes()
+_SHAPES = _Lru(16)  # polygon FeatureCollections by (segmentation row, output options)
+_PLAIN = _Lru(8)  # plain map pictures by (map id, scale)
+
+
+def _shapes(seg: Segmentation, options: dict[str, Any]) -> dict[str, Any]:
+    return polygons.to_feature_collection(
+        seg, frame=options["frame"], simplify_m=options["simplify_m"], convex_parts=options["convex_parts"]
+    )
 
 
 def _named_fc(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any]) -> dict[str, Any]:
@@ -293,7 +295,7 @@ def _named_fc(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any
 
 def _labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
     key = (lab.segmentation_id, options["frame"], options["simplify_m"], options["convex_parts"])
-    fc = _SHAPES.get(key, lab.segmentation, options)
+    fc = _SHAPES.get(key, lambda: _shapes(lab.segmentation, options))
     meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
     return _named_fc(fc, [r.as_region() for r in lab.regions], meta)
 
@@ -346,7 +348,7 @@ def _apply(
     old_ids = {r.region_id for r in old_regions}
     created = [r.region_id for r in plan.regions if r.region_id not in old_ids]
     if dry_run:
-        fc = _SHAPES.get(None, new, options or _output_options([]))
+        fc = _shapes(new, options or _output_options([]))
         meta = {
             "map_id": lab.map.id,
             "version": lab.map.version,
@@ -593,7 +595,8 @@ def get_image(
     lab = store.labelling(map_id)
     seg = lab.segmentation
     if regions:
-        fc = _SHAPES.get((lab.segmentation_id, "pixel", None, False), seg, _output_options([]))
+        pixel = _output_options([("frame", "pixel")])
+        fc = _SHAPES.get((lab.segmentation_id, "pixel", None, False), lambda: _shapes(seg, pixel))
         pids = fc["regionmap"]["region_ids_by_label"]
         # every label shows the stored region's name, or its stored id (not the picture's own numbering)
         names = {
@@ -602,11 +605,19 @@ def get_image(
             if pids[r.label - 1] is not None
         }
         png = polygons.render_png(seg, names=names, scale=scale, show_labels=labels)
-    else:
-        png = polygons.render_png(
-            seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
-        )
-    return Response(bytes(png), media_type="image/png", headers=_etag(lab.map.version))
+        return Response(bytes(png), media_type="image/png", headers=_etag(lab.map.version))
+    plain = _PLAIN.get(
+        (map_id, scale),
+        lambda: bytes(
+            polygons.render_png(
+                seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
+            )
+        ),
+    )
+    # the grid of a map never changes and map ids are never reused
+    return Response(
+        plain, media_type="image/png", headers={"Cache-Control": "public, max-age=86400, immutable"}
+    )
 
 
 @maps_router.delete(
