@@ -230,3 +230,60 @@ def test_pan_zoom_and_download(page: Any) -> None:
     fc = json.loads(Path(path).read_text())
     assert fc["type"] == "FeatureCollection" and fc["regionmap"]["frame"] == "map"
     assert dl.value.suggested_filename == "Office.geojson"
+
+
+FRAME_JS = """() => new Promise((ok) => {
+  const t0 = performance.now();
+  requestAnimationFrame(() => requestAnimationFrame(() => ok(performance.now() - t0)));
+})"""
+
+
+def _tiled_map(
+    folder: Path, name: str, rows: int, cols: int, crop: tuple[int, int] | None = None
+) -> list[str]:
+    """A map YAML + PGM made of copies of the office sample (or a crop of the floorplan)."""
+    import cv2
+    import numpy as np
+
+    if crop is None:
+        img = np.tile(cv2.imread(str(SAMPLES / "office_1000.pgm"), cv2.IMREAD_UNCHANGED), (rows, cols))
+    else:
+        img = cv2.imread(str(SAMPLES / "floorplan.pgm"), cv2.IMREAD_UNCHANGED)[20 : 20 + crop[0], : crop[1]]
+    cv2.imwrite(str(folder / f"{name}.pgm"), img)
+    (folder / f"{name}.yaml").write_text(f"image: {name}.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    return [str(folder / f"{name}.yaml"), str(folder / f"{name}.pgm")]
+
+
+@pytest.mark.parametrize(("name", "shape"), [("small", (300, 300)), ("large", (4000, 4000))])
+def test_small_and_large_maps_stay_responsive(
+    page: Any, tmp_path: Path, name: str, shape: tuple[int, int]
+) -> None:
+    files = (
+        _tiled_map(tmp_path, name, 4, 4) if name == "large" else _tiled_map(tmp_path, name, 1, 1, crop=shape)
+    )
+    page.click("#upload-panel summary")
+    page.set_input_files("#upload-file", files)
+    page.fill("#upload-name", name)
+    page.click("#upload-button")
+    page.wait_for_function(
+        "document.getElementById('status').textContent.startsWith('Stored')", timeout=120_000
+    )
+    _idle(page)
+    assert page.get_attribute("#map-view", "viewBox") == f"0 0 {shape[1]} {shape[0]}"
+    expected = page.evaluate("window.regionmap.map.n_regions")
+    assert _count(page) == expected == page.locator("#regions-layer .region").count()
+    box = page.locator("#map-view").bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    frames = []
+    for _ in range(4):
+        page.mouse.wheel(0, -300)
+        frames.append(page.evaluate(FRAME_JS))
+    page.mouse.down()
+    for k in range(4):
+        page.mouse.move(box["x"] + box["width"] / 2 + 25 * k, box["y"] + box["height"] / 2 + 10 * k)
+        frames.append(page.evaluate(FRAME_JS))
+    page.mouse.up()
+    # two animation frames after each zoom or pan step: the page redraws within a blink
+    assert max(frames) < 500, frames
+    OUT.mkdir(exist_ok=True)
+    page.screenshot(path=str(OUT / f"browser-{name}-zoomed.png"))

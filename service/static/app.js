@@ -98,9 +98,6 @@ function draw(fc) {
   regionLayer.replaceChildren();
   passageLayer.replaceChildren();
   labelLayer.replaceChildren();
-  const meta = fc.regionmap;
-  const size = Math.max(meta.width, meta.height);
-  const fontSize = Math.max(6, size / 55);
   for (const f of fc.features) {
     const p = f.properties;
     if (p.kind === "region") {
@@ -111,8 +108,8 @@ function draw(fc) {
       path.appendChild(title);
       regionLayer.appendChild(path);
       const [x, y] = p.label_point;
-      const text = el("text", { x, y, class: p.name ? "label" : "label unnamed", "font-size": fontSize,
-        "data-region-id": p.id });
+      const text = el("text", { x, y, class: p.name ? "label" : "label unnamed", "data-region-id": p.id,
+        "data-fit": (Math.sqrt(p.n_pixels || 0) / 3.5).toFixed(2) });
       text.textContent = p.name || `#${p.id}`;
       labelLayer.appendChild(text);
     } else if (p.kind === "passage") {
@@ -125,6 +122,20 @@ function draw(fc) {
   $("preview-flag").hidden = !state.preview;
   drawList(rs);
   markSelection();
+  sizeLabels();
+}
+
+// Labels about 14 screen pixels high whatever the zoom, but never larger than their region
+// (data-fit, map units), and never below 7 screen pixels.
+function sizeLabels() {
+  const svg = $("map-view");
+  const r = svg.getBoundingClientRect();
+  if (!r.width || !r.height) return;
+  const unitsPerPx = Math.max(state.view.w / r.width, state.view.h / r.height);
+  for (const t of document.querySelectorAll("#labels-layer text")) {
+    const fs = Math.max(7 * unitsPerPx, Math.min(14 * unitsPerPx, Number(t.dataset.fit)));
+    t.setAttribute("font-size", fs.toFixed(2));
+  }
 }
 
 function drawList(rs) {
@@ -189,6 +200,7 @@ function select(id, additive) {
 function setView(v) {
   state.view = v;
   $("map-view").setAttribute("viewBox", `${v.x} ${v.y} ${v.w} ${v.h}`);
+  sizeLabels();
 }
 
 function fit() {
@@ -256,6 +268,7 @@ function installPanZoom() {
   $("zoom-in").addEventListener("click", () => zoomCentre(1 / 1.5));
   $("zoom-out").addEventListener("click", () => zoomCentre(1.5));
   $("zoom-fit").addEventListener("click", fit);
+  window.addEventListener("resize", sizeLabels);
 }
 
 // ---- maps
