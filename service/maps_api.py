@@ -3,6 +3,37 @@
 Routes parse, call the store and the pure libraries (``segmentation``, ``polygons``,
 :mod:`service.edits`, :mod:`service.carryover`) and shape the answer.
 
+Resources::
+
+    POST   /v1/maps?name=..&robot_id=..   upload (same bodies and query as /v1/segment), segment, store
+    GET    /v1/maps[?robot_id=..]         list;  GET /v1/maps/{id}: one (ETag: its version)
+    GET    /v1/maps/{id}/regions          GeoJSON with region_id, name, category (?frame=map|pixel)
+    PATCH  /v1/maps/{id}/regions/{rid}    {"name": .., "category": ..}, If-Match required
+    POST   /v1/maps/{id}/segmentation     {"method": .., "params": {..}, "dry_run": false}
+    POST   /v1/maps/{id}/regions/merge    {"regions": [rid, rid, ..]}
+    POST   /v1/maps/{id}/regions/split    {"region": rid} (weakest tree link) or with "threshold"
+    GET    /v1/maps/{id}/image.png        regions coloured and named; ?regions=false: the plain grid
+    DELETE /v1/maps/{id}
+    GET    /v1/categories                 room, corridor, doorway, hall, kitchen, office, storage,
+                                          stairs, elevator, bathroom, other
+
+For example::
+
+    curl -F yaml=@floor.yaml -F image=@floor.pgm 'http://127.0.0.1:8000/v1/maps?name=floor+2'
+    curl -X PATCH -H 'If-Match: "1"' -H 'Content-Type: application/json' \
+         -d '{"name": "kitchen 2.14", "category": "kitchen"}' http://127.0.0.1:8000/v1/maps/1/regions/4
+
+Region ids are stable: a region keeps its id through a re-segmentation, merge or split
+as long as it and its successor each hold more than half of the other's cells; other
+regions get fresh ids (never reused). Names carry over by overlap (issue 6's rule):
+each name moves to the new region that overlaps its old region most, if that overlap is
+more than half of either; two names wanting one region: the larger overlap keeps it.
+Every structural write answers ``names: {kept, moved, dropped}``.
+
+The page's threshold slider calls ``POST .../segmentation`` with ``dry_run: true``: the
+stored tree is re-cut, names are carried over and the regions come back (pixel frame),
+nothing is stored; "Apply" sends the same without ``dry_run``.
+
 Concurrency: every write bumps the map's ``version``, sent as ``ETag: "<version>"``.
 ``PATCH .../regions/{id}`` must carry ``If-Match`` (428 without; ``*`` means "whatever
 it is now"); a stale one answers 412. The structural writes (re-segment, merge,
