@@ -37,5 +37,6 @@ import sqlalchemy
 with sqlalchemy.create_engine(sys.argv[1]).connect() as c:
     print("extras: PostgreSQL", c.exec_driver_sql("show server_version").scalar(), "at", sys.argv[1])
 PY
+echo "extras: its data is in $data; stop it with: su postgres -s /bin/sh -c \"$bin/pg_ctl -D $data/db stop\""
 chromium --version 2>/dev/null || true
 echo "export REGIONMAP_TEST_POSTGRES_URL='$url' REGIONMAP_TEST_CHROMIUM=/usr/bin/chromium" >&3
