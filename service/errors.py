@@ -19,6 +19,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.requests import ClientDisconnect
 
 from segmentation.errors import (
     ComputeLimitError,
@@ -101,6 +102,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str], ...] = (
     (RegionNotStoredError, 404, "region_not_found"),
     (VersionMismatchError, 412, "version_mismatch"),
     (RequestValidationError, 422, "request_validation"),
+    (ClientDisconnect, 400, "client_disconnected"),  # nobody reads it; it must not be a logged 500
     (RegionMapError, 422, "regionmap_error"),
 )
 
@@ -158,6 +160,7 @@ def install_error_handlers(app: FastAPI) -> None:
         RegionMapError: _handle,
         RequestValidationError: _handle,
         StarletteHTTPException: _handle,
+        ClientDisconnect: _handle,  # handled here, not by the catch-all that re-raises to the server's log
         Exception: _handle,
     }
     for cls, handler in handlers.items():

@@ -50,10 +50,21 @@ class Answer:
         return json.loads(self.body)
 
 
-def _asgi_send(client: TestClient, case: Case, *, headers: dict[str, str] | None = None) -> Answer:
-    """Send ``case`` chunk by chunk through the ASGI interface (no Content-Length unless given)."""
+def _asgi_send(
+    client: TestClient, case: Case, *, headers: dict[str, str] | None = None, hang_up_after: int | None = None
+) -> Answer:
+    """Send ``case`` chunk by chunk through the ASGI interface (no Content-Length unless given).
+
+    With ``hang_up_after``, the client disconnects after that many 16 KiB chunks.
+    """
     app = client.app
-    chunks: Iterable[bytes] = case.body() if callable(case.body) else [case.read_body()]
+    if callable(case.body):
+        chunks: Iterable[bytes] = case.body()
+    else:
+        data = case.read_body()
+        chunks = [data[i : i + 16384] for i in range(0, len(data), 16384)] or [b""]
+    if hang_up_after is not None:
+        chunks = list(chunks)[:hang_up_after]
     query = "&".join(f"{k}={v}" for k, v in case.params).encode()
     head = [(b"content-type", (case.content_type or "").encode())]
     head += [(k.lower().encode(), v.encode()) for k, v in (headers or {}).items()]
@@ -70,6 +81,8 @@ def _asgi_send(client: TestClient, case: Case, *, headers: dict[str, str] | None
             piece = next(it, None)
             if piece is None:
                 done = True
+                if hang_up_after is not None:
+                    return {"type": "http.disconnect"}
                 return {"type": "http.request", "body": b"", "more_body": False}
             return {"type": "http.request", "body": piece, "more_body": True}
 
@@ -86,7 +99,7 @@ def _asgi_send(client: TestClient, case: Case, *, headers: dict[str, str] | None
                  "server": ("testserver", 80), "state": {}}
         t0 = time.perf_counter()
         await app(scope, receive, send)  # type: ignore[arg-type]
-        return Answer(out["status"], out["headers"], out["body"], time.perf_counter() - t0)
+        return Answer(out.get("status", 0), out.get("headers", {}), out["body"], time.perf_counter() - t0)
 
     assert client.portal is not None
     return client.portal.call(run)
@@ -196,6 +209,16 @@ def test_lying_content_length_refused_before_reading(client: TestClient) -> None
     answer = _asgi_send(client, case, headers={"content-length": str(10**12)})
     assert answer.status == 413
     assert "10" * 6 in answer.json()["detail"] or "1000000000000" in answer.json()["detail"]
+
+
+@pytest.mark.parametrize("name", ["yaml_ok", "png_huge_room", "json_ok"])
+def test_disconnect_mid_upload_is_not_a_server_error(client: TestClient, name: str) -> None:
+    # A client that hangs up half-way: nothing escapes the app (uvicorn would log "Exception in
+    # ASGI application" for a 500), and no worker is taken.
+    case = by_name(name)
+    answer = _asgi_send(client, case, hang_up_after=max(1, len(case.read_body()) // 16384 // 2))
+    assert answer.status < 500, answer.body[:300]
+    assert client.get("/readyz").json()["busy"] == 0
 
 
 def test_streamed_200mb_stops_at_the_limit(client: TestClient) -> None:
