@@ -6,7 +6,7 @@ answer is checked against what the schema declares: status code, content type,
 headers, body. The app runs in-process (ASGI) with its worker pool, started once.
 
 :data:`KNOWN` lists the failures found and not yet fixed, each with the file that must
-change; they are strict xfails, so an entry that starts passing must be removed.
+change, as xfails (an entry that starts passing shows as XPASS: remove it).
 """
 
 from __future__ import annotations
@@ -35,32 +35,19 @@ app = create_app(Settings(max_body_bytes=1 << 20, max_pixels=250_000, request_ti
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 schemathesis.serializer.alias("image/x-portable-graymap", "application/octet-stream")  # raw bytes, like PNG
 
-_VALIDATION_422 = ("422 from FastAPI's own request validation is documented as HTTPValidationError (detail: "
-                   "array) but service/errors.py answers {type, detail: string}; declare 422 as ErrorPublic "
-                   "on the /v1/maps routes (service/maps_api.py)")
-_NOT_FOUND = "404 for an unknown map id is not documented (service/maps_api.py responses=)"
-_ALLOW = ("405 on OPTIONS lists one method in Allow: Starlette matches one APIRoute per method, and RFC 9110 "
-          "wants every method of the resource (service/app.py or service/maps_api.py)")
-_ROUTE_COLLISION = ("PATCH /v1/maps/{map_id}/regions/{region_id} also matches /regions/merge and "
-                    "/regions/split, so an undeclared PATCH there is 422 instead of 405; declare "
-                    "{region_id:int} (service/maps_api.py)")
-_ID_OVERFLOW = ("a map id past 2^63 reaches SQLite and raises OverflowError, a 500 (service/maps_api.py, "
-                "service/store.py); bound the path parameter, Path(ge=1, le=2**63 - 1), or answer 404")
-_POST_422 = "POST /v1/maps documents only 201; its 422 (name missing, bad map) is not declared"
+_ALLOW = ("OPTIONS answers 405 with only one method in Allow: Starlette matches one APIRoute per method, "
+          "and RFC 9110 wants every method of the resource in Allow (service/app.py or service/maps_api.py)")
+_BAD_JSON = ("a body that is not JSON gets FastAPI's 400 'There was an error parsing the body', which is not "
+             "documented (service/maps_api.py responses=, or map it to 422 in service/errors.py)")
 
 # Operations that fail now, and why (the first failures Hypothesis stopped at; there may be more).
-# Each is a strict xfail: once it passes, remove it here so that it stays held to its schema.
+# Not strict: Schemathesis' pytest plugin crashes on a strict XPASS; an entry that passes
+# shows as XPASS in the summary and should then be removed.
 KNOWN: dict[str, str] = {
-    "POST /v1/maps": f"{_ALLOW}; {_POST_422}",
-    "GET /v1/maps": _VALIDATION_422,
-    "GET /v1/maps/{map_id}": f"{_ALLOW}; {_VALIDATION_422}; {_NOT_FOUND}",
-    "DELETE /v1/maps/{map_id}": f"{_VALIDATION_422}; {_NOT_FOUND}",
-    "GET /v1/maps/{map_id}/regions": f"{_VALIDATION_422}; {_NOT_FOUND}",
-    "PATCH /v1/maps/{map_id}/regions/{region_id}": f"{_VALIDATION_422}; {_NOT_FOUND}",
-    "POST /v1/maps/{map_id}/segmentation": f"{_VALIDATION_422}; {_NOT_FOUND}",
-    "POST /v1/maps/{map_id}/regions/merge": f"{_ROUTE_COLLISION}; {_VALIDATION_422}; {_NOT_FOUND}",
-    "POST /v1/maps/{map_id}/regions/split": f"{_ROUTE_COLLISION}; {_VALIDATION_422}; {_NOT_FOUND}",
-    "GET /v1/maps/{map_id}/image.png": f"{_NOT_FOUND}; {_ID_OVERFLOW}",
+    "POST /v1/maps": _ALLOW,
+    "GET /v1/maps/{map_id}": _ALLOW,
+    "POST /v1/maps/{map_id}/segmentation": _BAD_JSON,
+    "POST /v1/maps/{map_id}/regions/split": _BAD_JSON,
 }
 
 
@@ -68,7 +55,7 @@ KNOWN: dict[str, str] = {
 def _known_failure(request: pytest.FixtureRequest) -> None:
     label = request.node.name.partition("[")[2].rstrip("]")
     if label in KNOWN:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=KNOWN[label]))
+        request.applymarker(pytest.mark.xfail(reason=KNOWN[label]))
 
 
 def _wait_until_ready() -> None:
