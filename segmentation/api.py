@@ -18,7 +18,7 @@ from .errors import ParameterError, UnknownMethodError
 from .grid import OccupancyGrid
 from .quadtree import Quadtree
 from .raster import fill_free, paint_leaves
-from .result import Segmentation, Tree
+from .result import Leaves, Segmentation, Tree
 
 __all__ = ["Param", "Method", "METHODS", "DEFAULT_METHOD", "get_method", "segment", "resegment"]
 
@@ -107,10 +107,17 @@ class Method:
 
 @dataclass(frozen=True, eq=False)
 class Graph:
-    """What every method labels: the quadtree, the cell graph and its links."""
+    """What every method labels: the quadtree, the cell graph and its links.
+
+    The quadtree is anchored at the bounding box of the free space (plus a one-cell
+    margin), not at the image corner: a map padded or cropped around its free space
+    gives the same leaves, shifted. ``free`` is that window of the grid's free mask
+    (clutter absorbed); ``offset`` is its lower-left grid cell (row, col).
+    """
 
     grid: OccupancyGrid
     free: NDArray[np.bool_]
+    offset: tuple[int, int]
     qt: Quadtree
     adj: sp.csr_array
     i: NDArray[np.int64]
@@ -238,14 +245,25 @@ def get_method(name: str) -> Method:
 def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | None = None) -> Graph:
     """Quadtree (Sec. II) and cell graph (eq. 1) of a grid, with stage timings."""
     t0 = time.perf_counter()
-    free = clearance.absorb_clutter(grid.free, grid.resolution, p["clutter_m2"])
+    (r0, r1), (c0, c1) = _free_window(grid.free)
+    free = clearance.absorb_clutter(grid.free[r0:r1, c0:c1], grid.resolution, p["clutter_m2"])
     finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
     qt = quadtree.decompose(free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"],
                             max_leaves=max_leaves)
     t1 = time.perf_counter()
     adj = common_edges(qt, grid.resolution)
     i, j = edge_list(adj)
-    return Graph(grid, free, qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1})
+    return Graph(grid, free, (r0, c0), qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1})
+
+
+def _free_window(free: NDArray[np.bool_]) -> tuple[tuple[int, int], tuple[int, int]]:
+    """Row and column ranges of the free cells' bounding box grown by one cell, clipped to the grid."""
+    rows = np.flatnonzero(free.any(axis=1))
+    cols = np.flatnonzero(free.any(axis=0))
+    if len(rows) == 0:
+        return (0, free.shape[0]), (0, free.shape[1])
+    return ((max(int(rows[0]) - 1, 0), min(int(rows[-1]) + 2, free.shape[0])),
+            (max(int(cols[0]) - 1, 0), min(int(cols[-1]) + 2, free.shape[1])))
 
 
 def _finish(
@@ -255,13 +273,16 @@ def _finish(
     area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
     labels = chowliu.merge_small_regions(labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"])
     t1 = time.perf_counter()
-    raster = paint_leaves(g.qt, labels, g.grid.shape)
-    raster = fill_free(raster, g.free, max_steps=4 * g.qt.finest)
+    window = fill_free(paint_leaves(g.qt, labels, g.free.shape), g.free, max_steps=4 * g.qt.finest)
+    raster = np.zeros(g.grid.shape, np.int32)
+    r0, c0 = g.offset
+    raster[r0 : r0 + window.shape[0], c0 : c0 + window.shape[1]] = window
     g.timings.update(merge=t1 - t0, raster=time.perf_counter() - t1)
     params = dict(p)
     params["finest_cells"] = g.qt.finest
     params["depth"] = g.qt.max_depth
-    return Segmentation(grid=g.grid, leaves=g.qt.leaves, leaf_labels=labels, label_raster=raster,
+    leaves = Leaves(row=g.qt.leaves.row + r0, col=g.qt.leaves.col + c0, size=g.qt.leaves.size)
+    return Segmentation(grid=g.grid, leaves=leaves, leaf_labels=labels, label_raster=raster,
                         n_regions=int(labels.max()) + 1 if len(labels) else 0, tree=tree,
                         method=method.name, params=params, timings=dict(g.timings))
 

@@ -16,10 +16,9 @@ from segmentation import (
     resegment,
     segment,
 )
-from segmentation.cellgraph import common_edges
+from segmentation.api import build_graph
 from segmentation.grid import image_rows
 from segmentation.metrics import score
-from segmentation.quadtree import decompose
 
 SAMPLES = Path(__file__).resolve().parent.parent / "sample_maps"
 
@@ -64,13 +63,11 @@ class TestContract:
         assert set(kept.tolist()) == set(range(seg.n_regions))
         firsts = [int(np.nonzero(lab == r)[0][0]) for r in range(seg.n_regions)]
         assert firsts == sorted(firsts)  # numbered by their first leaf
-        qt = decompose(grid.free, finest=seg.params["finest_cells"])  # same leaves for clutter 0
-        if seg.params["clutter_m2"] == 0:
-            adj = common_edges(qt, grid.resolution)
-            for r in range(seg.n_regions):
-                idx = np.nonzero(lab == r)[0]
-                n, _ = sp.csgraph.connected_components(adj[idx][:, idx], directed=False)
-                assert n == 1
+        adj = build_graph(grid, seg.params).adj  # the same graph the method labelled
+        for r in range(seg.n_regions):
+            idx = np.nonzero(lab == r)[0]
+            n, _ = sp.csgraph.connected_components(adj[idx][:, idx], directed=False)
+            assert n == 1
 
     def test_raster_agrees_with_leaves(self, method):
         grid = two_rooms()
@@ -80,6 +77,14 @@ class TestContract:
             r, c, s = int(L.row[k]), int(L.col[k]), int(L.size[k])
             assert (seg.label_raster[r : r + s, c : c + s] == seg.leaf_labels[k] + 1).all()
         assert not seg.label_raster[~grid.free].any() or seg.params["clutter_m2"] > 0
+
+    def test_padding_the_map_shifts_the_result(self, method):
+        # the quadtree is anchored at the free space, so extra rows and columns around it change nothing
+        grid = load_map(SAMPLES / "floorplan.yaml")
+        padded = OccupancyGrid(np.pad(grid.cells, ((3, 0), (0, 5)), constant_values=-1), grid.resolution)
+        a = segment(grid, method=method, **method_kwargs(method)).label_raster
+        b = segment(padded, method=method, **method_kwargs(method)).label_raster
+        assert np.array_equal(a, b[3:, : grid.width])
 
     def test_same_input_same_output_bit_for_bit(self, method):
         grid = load_map(SAMPLES / "floorplan_clutter.yaml")
