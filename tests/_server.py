@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -55,6 +56,9 @@ class ServerProcess:
                 stderr=subprocess.STDOUT,
                 env=self.env,
                 cwd=ROOT,
+                # its own process group, so a kill takes the worker processes too (they outlive a
+                # SIGKILLed parent otherwise)
+                start_new_session=True,
             )
         deadline = time.monotonic() + timeout_s
         while True:
@@ -70,18 +74,20 @@ class ServerProcess:
             time.sleep(0.1)
 
     def kill(self) -> None:
-        """SIGKILL: no shutdown handler runs, nothing is flushed by the server."""
-        if self.proc is not None and self.proc.poll() is None:
-            os.kill(self.proc.pid, signal.SIGKILL)
-            self.proc.wait(10)
+        """SIGKILL to the server and its workers: no shutdown handler runs, nothing is flushed."""
+        if self.proc is None:
+            return
+        with contextlib.suppress(ProcessLookupError):  # the whole group is gone already
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        self.proc.wait(10)
 
     def stop(self) -> None:
+        """SIGTERM (a clean shutdown), then SIGKILL to whatever of the group is left."""
         if self.proc is not None and self.proc.poll() is None:
             self.proc.terminate()
-            try:
+            with contextlib.suppress(subprocess.TimeoutExpired):
                 self.proc.wait(15)
-            except subprocess.TimeoutExpired:
-                self.kill()
+        self.kill()
 
     def logs(self) -> str:
         return self.log.read_text(errors="replace") if self.log.exists() else ""
