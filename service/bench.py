@@ -121,17 +121,39 @@ def _shifted(grid: OccupancyGrid, left: int, top: int) -> OccupancyGrid:
     return OccupancyGrid(cells, grid.resolution, grid.origin)
 
 
+def _anchor_moved(grid: OccupancyGrid, left: int, top: int) -> OccupancyGrid:
+    """The grid with one free cell ``left`` columns left of and ``top`` rows above its free space.
+
+    The cell is an island far below ``min_island_m2`` (dropped as noise), but it moves
+    the free space's bounding box and so the quadtree's anchor against the rooms.
+    """
+    rows = np.flatnonzero(grid.free.any(axis=1))
+    cols = np.flatnonzero(grid.free.any(axis=0))
+    cells = np.pad(grid.cells, ((0, top + 2), (left + 2, 0)), constant_values=UNKNOWN)
+    cells[rows[-1] + top + 2, cols[0]] = 0  # grid row 0 is the bottom, so "above" is a higher row
+    return OccupancyGrid(cells, grid.resolution, grid.origin)
+
+
 def stability(
     folder: str | Path, *, method: str = "mi_clearance", params: Mapping[str, Any] | None = None,
     left: int = 5, top: int = 3,
-) -> dict[str, float]:
-    """Per map, the share of the labelled area that changes region when the map is shifted."""
-    out = {}
+) -> dict[str, dict[str, float]]:
+    """Per map, the share of the labelled area that changes region when the map is shifted.
+
+    ``padded``: the map padded by ``left`` columns and ``top`` rows (the quadtree follows
+    the free space, so this changes nothing by construction); ``anchor``: the quadtree
+    grid itself shifted by the same amounts against the rooms.
+    """
+    out: dict[str, dict[str, float]] = {}
     for m in find_maps(folder):
         grid = load_benchmark_image(m.path)
-        a = segment(grid, method=method, **(params or {})).label_raster
-        b = segment(_shifted(grid, left, top), method=method, **(params or {})).label_raster
-        out[f"{m.name}/{m.variant}"] = changed_fraction(a, b[: grid.height, left:])
+        p = params or {}
+        a = segment(grid, method=method, **p).label_raster
+        b = segment(_shifted(grid, left, top), method=method, **p).label_raster
+        c = segment(_anchor_moved(grid, left, top), method=method, **p).label_raster
+        c = c[: grid.height, left + 2 :]
+        out[f"{m.name}/{m.variant}"] = {"padded": changed_fraction(a, b[: grid.height, left:]),
+                                        "anchor": changed_fraction(a, c)}
     return out
 
 

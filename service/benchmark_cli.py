@@ -121,9 +121,12 @@ def _bench(args: argparse.Namespace) -> int:
         out["scaling"] = rows_s
     if args.stability and args.dataset is not None:
         st = bench.stability(args.dataset, method=args.method, params=params)
-        for name, frac in st.items():
-            print(f"{name:28s} changed {100 * frac:5.2f} %")
-        print(f"stability: mean {100 * statistics.fmean(st.values()):.2f} %, max {100 * max(st.values()):.2f} %")
+        print(f"{'map':28s} {'padded %':>9s} {'anchor %':>9s}   (share of labelled area that changes region)")
+        for name, fr in st.items():
+            print(f"{name:28s} {100 * fr['padded']:9.2f} {100 * fr['anchor']:9.2f}")
+        for kind in ("padded", "anchor"):
+            vals = [fr[kind] for fr in st.values()]
+            print(f"stability ({kind}): mean {100 * statistics.fmean(vals):.2f} %, max {100 * max(vals):.2f} %")
         out["stability"] = st
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))

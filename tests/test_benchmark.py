@@ -94,5 +94,5 @@ def test_spectral_with_true_room_count_per_seed(small_dataset):
 def test_bench_prints_stage_table_and_stability(small_dataset):
     done = subprocess.run(["regionmap", "bench", str(small_dataset), "--stability"], capture_output=True,
                           text=True, check=True)
-    for word in ("quadtree", "median", "max", "stability: mean"):
+    for word in ("quadtree", "median", "max", "stability (padded): mean 0.00 %", "stability (anchor): mean"):
         assert word in done.stdout
