@@ -69,8 +69,12 @@ class Param:
         return f" {self.unit}" if self.unit else ""
 
     def describe(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"name": self.name, "type": self.kind.__name__, "default": self.default,
-                             "description": self.description}
+        d: dict[str, Any] = {
+            "name": self.name,
+            "type": self.kind.__name__,
+            "default": self.default,
+            "description": self.description,
+        }
         for key in ("unit", "minimum", "maximum", "choices"):
             v = getattr(self, key)
             if v is not None:
@@ -86,7 +90,7 @@ class Method:
     name: str
     description: str
     params: tuple[Param, ...]
-    label: Callable[["Graph", dict[str, Any]], tuple[NDArray[np.int64], Tree | None]]
+    label: Callable[[Graph, dict[str, Any]], tuple[NDArray[np.int64], Tree | None]]
     recut: Callable[[Tree, dict[str, Any]], NDArray[np.int64]] | None = None
 
     def defaults(self) -> dict[str, Any]:
@@ -127,8 +131,9 @@ class Graph:
 
 def _mi_weights(g: Graph, p: dict[str, Any]) -> NDArray[np.float64]:
     corners = mi.corner_contacts(g.qt, g.grid.resolution) if p["support"] == "corner" else None
-    return mi.mutual_information(g.adj, g.i, g.j, support=p["support"], empty=p["empty"],
-                                 symmetry=p["symmetry"], corners=corners)
+    return mi.mutual_information(
+        g.adj, g.i, g.j, support=p["support"], empty=p["empty"], symmetry=p["symmetry"], corners=corners
+    )
 
 
 def _label_mi(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
@@ -164,8 +169,9 @@ def _label_clearance(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tr
 
 def _cut_clearance(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
     assert tree.node_weights is not None
-    return clearance.persistence_cut(tree, tree.node_weights, threshold=p["threshold"],
-                                     door_max_m=p["door_max_m"])
+    return clearance.persistence_cut(
+        tree, tree.node_weights, threshold=p["threshold"], door_max_m=p["door_max_m"]
+    )
 
 
 def _label_spectral(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
@@ -183,19 +189,64 @@ def _label_spectral(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tre
 
 def _common(*, min_cell_m: float, clutter_m2: float) -> tuple[Param, ...]:
     return (
-        Param("min_cell_m", float, min_cell_m, "side of the finest quadtree cell; converted to the largest "
-              "power-of-two number of map cells not above it", "m", 0.0, 1e6),
-        Param("max_depth", int, None, "maximum quadtree depth (root = 0); overrides min_cell_m", None, 1, 24,
-              nullable=True),
-        Param("mixed", str, "strict", "rule for a mixed cell at the maximum depth: strict = only all-free "
-              "cells count, majority = more than half free counts", choices=quadtree.MIXED_RULES),
-        Param("min_region_m2", float, 4.0, "regions smaller than this merge into the neighbour with the "
-              "longest shared boundary (noise removal)", "m^2", 0.0, 1e9),
-        Param("min_island_m2", float, 1.0, "free areas with no connection to any other region and smaller "
-              "than this are noise and dropped", "m^2", 0.0, 1e9),
-        Param("clutter_m2", float, clutter_m2, "obstacles smaller than this that do not touch the map border "
-              "(furniture, clutter, noise specks) count as free space and belong to the region around "
-              "them; 0 keeps every obstacle as a hole", "m^2", 0.0, 1e6),
+        Param(
+            "min_cell_m",
+            float,
+            min_cell_m,
+            "side of the finest quadtree cell; converted to the largest "
+            "power-of-two number of map cells not above it",
+            "m",
+            0.0,
+            1e6,
+        ),
+        Param(
+            "max_depth",
+            int,
+            None,
+            "maximum quadtree depth (root = 0); overrides min_cell_m",
+            None,
+            1,
+            24,
+            nullable=True,
+        ),
+        Param(
+            "mixed",
+            str,
+            "strict",
+            "rule for a mixed cell at the maximum depth: strict = only all-free "
+            "cells count, majority = more than half free counts",
+            choices=quadtree.MIXED_RULES,
+        ),
+        Param(
+            "min_region_m2",
+            float,
+            4.0,
+            "regions smaller than this merge into the neighbour with the "
+            "longest shared boundary (noise removal)",
+            "m^2",
+            0.0,
+            1e9,
+        ),
+        Param(
+            "min_island_m2",
+            float,
+            1.0,
+            "free areas with no connection to any other region and smaller than this are noise and dropped",
+            "m^2",
+            0.0,
+            1e9,
+        ),
+        Param(
+            "clutter_m2",
+            float,
+            clutter_m2,
+            "obstacles smaller than this that do not touch the map border "
+            "(furniture, clutter, noise specks) count as free space and belong to the region around "
+            "them; 0 keeps every obstacle as a hole",
+            "m^2",
+            0.0,
+            1e6,
+        ),
     )
 
 
@@ -206,11 +257,26 @@ _MI = (
     Param("symmetry", str, "mean", "symmetrisation of I(x,y) and I(y,x)", choices=mi.SYMMETRY_RULES),
 )
 _CLEARANCE = (
-    Param("threshold", float, 0.7, "door ratio: a passage is cut when its clearance is below threshold times "
-          "the peak clearance of the smaller side", None, 0.01, 1.0),
+    Param(
+        "threshold",
+        float,
+        0.7,
+        "door ratio: a passage is cut when its clearance is below threshold times "
+        "the peak clearance of the smaller side",
+        None,
+        0.01,
+        1.0,
+    ),
     Param("door_max_m", float, 1.8, "passages wider than this are never cut", "m", 0.0, 1e3),
-    Param("mi_weight", float, 0.0, "weight of the MI (bits) added to the clearance (m) of each link",
-          "m/bit", 0.0, 10.0),
+    Param(
+        "mi_weight",
+        float,
+        0.0,
+        "weight of the MI (bits) added to the clearance (m) of each link",
+        "m/bit",
+        0.0,
+        10.0,
+    ),
 )
 _SPECTRAL = (
     Param("k", int, 8, "number of clusters (rooms)", None, 1, 100000),
@@ -220,16 +286,28 @@ _SPECTRAL = (
 
 METHODS: dict[str, Method] = {
     "mi_clearance": Method(
-        "mi_clearance", "the default: quadtree cell graph whose links carry the free-space clearance at their "
+        "mi_clearance",
+        "the default: quadtree cell graph whose links carry the free-space clearance at their "
         "common edge (fused with MI), Chow-Liu tree, cut at passages narrow relative to both sides; small "
-        "clutter absorbed", _common(min_cell_m=0.2, clutter_m2=0.5) + _CLEARANCE, _label_clearance,
-        _cut_clearance),
-    "mi": Method("mi", "the paper's method: MI graph over quadtree cells, Chow-Liu tree cut at a threshold "
-                 "(Liu, Colas & Siegwart 2011, Alg. 2)", _common(min_cell_m=0.4, clutter_m2=0.0) + _MI,
-                 _label_mi, _cut_mi),
-    "spectral": Method("spectral", "spectral clustering of the cell graph into k clusters (the paper's "
-                       "baseline, Alg. 1)", _common(min_cell_m=0.4, clutter_m2=0.0) + _SPECTRAL,
-                       _label_spectral),
+        "clutter absorbed",
+        _common(min_cell_m=0.2, clutter_m2=0.5) + _CLEARANCE,
+        _label_clearance,
+        _cut_clearance,
+    ),
+    "mi": Method(
+        "mi",
+        "the paper's method: MI graph over quadtree cells, Chow-Liu tree cut at a threshold "
+        "(Liu, Colas & Siegwart 2011, Alg. 2)",
+        _common(min_cell_m=0.4, clutter_m2=0.0) + _MI,
+        _label_mi,
+        _cut_mi,
+    ),
+    "spectral": Method(
+        "spectral",
+        "spectral clustering of the cell graph into k clusters (the paper's baseline, Alg. 1)",
+        _common(min_cell_m=0.4, clutter_m2=0.0) + _SPECTRAL,
+        _label_spectral,
+    ),
 }
 DEFAULT_METHOD = "mi_clearance"
 
@@ -248,12 +326,15 @@ def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | 
     (r0, r1), (c0, c1) = _free_window(grid.free)
     free = clearance.absorb_clutter(grid.free[r0:r1, c0:c1], grid.resolution, p["clutter_m2"])
     finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
-    qt = quadtree.decompose(free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"],
-                            max_leaves=max_leaves)
+    qt = quadtree.decompose(
+        free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"], max_leaves=max_leaves
+    )
     t1 = time.perf_counter()
     adj = common_edges(qt, grid.resolution)
     i, j = edge_list(adj)
-    return Graph(grid, free, (r0, c0), qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1})
+    return Graph(
+        grid, free, (r0, c0), qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1}
+    )
 
 
 def _free_window(free: NDArray[np.bool_]) -> tuple[tuple[int, int], tuple[int, int]]:
@@ -262,8 +343,10 @@ def _free_window(free: NDArray[np.bool_]) -> tuple[tuple[int, int], tuple[int, i
     cols = np.flatnonzero(free.any(axis=0))
     if len(rows) == 0:
         return (0, free.shape[0]), (0, free.shape[1])
-    return ((max(int(rows[0]) - 1, 0), min(int(rows[-1]) + 2, free.shape[0])),
-            (max(int(cols[0]) - 1, 0), min(int(cols[-1]) + 2, free.shape[1])))
+    return (
+        (max(int(rows[0]) - 1, 0), min(int(rows[-1]) + 2, free.shape[0])),
+        (max(int(cols[0]) - 1, 0), min(int(cols[-1]) + 2, free.shape[1])),
+    )
 
 
 def _finish(
@@ -271,7 +354,9 @@ def _finish(
 ) -> Segmentation:
     t0 = time.perf_counter()
     area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
-    labels = chowliu.merge_small_regions(labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"])
+    labels = chowliu.merge_small_regions(
+        labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"]
+    )
     t1 = time.perf_counter()
     window = fill_free(paint_leaves(g.qt, labels, g.free.shape), g.free, max_steps=4 * g.qt.finest)
     raster = np.zeros(g.grid.shape, np.int32)
@@ -282,9 +367,17 @@ def _finish(
     params["finest_cells"] = g.qt.finest
     params["depth"] = g.qt.max_depth
     leaves = Leaves(row=g.qt.leaves.row + r0, col=g.qt.leaves.col + c0, size=g.qt.leaves.size)
-    return Segmentation(grid=g.grid, leaves=leaves, leaf_labels=labels, label_raster=raster,
-                        n_regions=int(labels.max()) + 1 if len(labels) else 0, tree=tree,
-                        method=method.name, params=params, timings=dict(g.timings))
+    return Segmentation(
+        grid=g.grid,
+        leaves=leaves,
+        leaf_labels=labels,
+        label_raster=raster,
+        n_regions=int(labels.max()) + 1 if len(labels) else 0,
+        tree=tree,
+        method=method.name,
+        params=params,
+        timings=dict(g.timings),
+    )
 
 
 def segment(

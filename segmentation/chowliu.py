@@ -90,9 +90,7 @@ def cut(tree: Tree, threshold: float) -> NDArray[np.int64]:
     return _components(tree.n_nodes, e[:, 0], e[:, 1])
 
 
-def recut_region(
-    tree: Tree, labels: NDArray[np.int64], region: int, threshold: float
-) -> NDArray[np.int64]:
+def recut_region(tree: Tree, labels: NDArray[np.int64], region: int, threshold: float) -> NDArray[np.int64]:
     """Split one region further at a higher ``threshold`` while the others stay (Fig. 7b)."""
     labels = np.asarray(labels, np.int64)
     if region not in set(np.unique(labels).tolist()):
@@ -151,8 +149,9 @@ def merge_small_regions(
         if not cross.any():
             return _drop_isolated(labels, reg_area < min_island)
         ra, rb, lw = la[cross], lb[cross], length[cross]
-        shared = sp.coo_array((np.concatenate([lw, lw]), (np.concatenate([ra, rb]), np.concatenate([rb, ra]))),
-                              shape=(r, r)).tocsr()
+        shared = sp.coo_array(
+            (np.concatenate([lw, lw]), (np.concatenate([ra, rb]), np.concatenate([rb, ra]))), shape=(r, r)
+        ).tocsr()
         shared.sum_duplicates()
         has_nbr = np.diff(shared.indptr) > 0
         small = np.nonzero((reg_area < min_area) & has_nbr)[0]

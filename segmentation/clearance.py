@@ -56,11 +56,10 @@ def clearance(free: NDArray[np.bool_], resolution: float, *, finest: int = 1) ->
     padded = np.zeros((h + 2, w + 2), np.uint8)  # the edge of the map counts as an obstacle
     padded[1 : free.shape[0] + 1, 1 : free.shape[1] + 1] = free
     dist = cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_5)[1:-1, 1:-1]
-    dist *= np.float32(resolution)
-    return ClearanceMap(dist)
+    return ClearanceMap(np.multiply(dist, resolution, dtype=np.float32))
 
 
-def _ids(qt: Quadtree, cm: ClearanceMap) -> NDArray[np.int64]:
+def _ids(qt: Quadtree, cm: ClearanceMap) -> NDArray[np.int32]:
     """The leaf-id raster cut to the clearance map's extent."""
     s = qt.finest
     return qt.leaf_ids[: cm.dist.shape[0] // s, : cm.dist.shape[1] // s]
@@ -116,7 +115,9 @@ def peaks(qt: Quadtree, cm: ClearanceMap) -> NDArray[np.float64]:
     return out
 
 
-def persistence_cut(tree: Tree, peak: NDArray[np.float64], *, threshold: float, door_max_m: float) -> NDArray[np.int64]:
+def persistence_cut(
+    tree: Tree, peak: NDArray[np.float64], *, threshold: float, door_max_m: float
+) -> NDArray[np.int64]:
     """Regions of a clearance tree: cut the passages that are doors relative to both sides.
 
     Parameters
@@ -163,8 +164,8 @@ def persistence_cut(tree: Tree, peak: NDArray[np.float64], *, threshold: float, 
         parent[rb] = ra
         top[ra] = max(top[ra], top[rb])
         keep[e] = True
-    e = tree.edges[keep]
-    g = sp.coo_array((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
+    kept = tree.edges[keep]
+    g = sp.coo_array((np.ones(len(kept)), (kept[:, 0], kept[:, 1])), shape=(n, n)).tocsr()
     _, lab = sp.csgraph.connected_components(g, directed=False)
     return canonical_labels(lab.astype(np.int64))
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -75,8 +76,7 @@ class OccupancyGrid:
         if cells.dtype != np.int8:
             if cells.size and (cells.min() < -1 or cells.max() > 100):
                 raise MapFormatError(
-                    "occupancy values must lie in -1..100, got "
-                    f"{int(cells.min())}..{int(cells.max())}"
+                    f"occupancy values must lie in -1..100, got {int(cells.min())}..{int(cells.max())}"
                 )
             cells = cells.astype(np.int8)
         cells = np.ascontiguousarray(cells)
@@ -138,7 +138,7 @@ class OccupancyGrid:
         return np.stack([xy[..., 0], self.height - xy[..., 1]], axis=-1)
 
     def affine(self, frame: str = "map") -> tuple[float, float, float, float, float, float]:
-        """Coefficients ``(a, b, d, e, xoff, yoff)`` of grid -> frame, for shapely.affinity.affine_transform."""
+        """Coefficients ``(a, b, d, e, xoff, yoff)`` of grid -> frame (shapely.affinity.affine_transform)."""
         if frame == "pixel":
             return (1.0, 0.0, 0.0, -1.0, 0.0, float(self.height))
         if frame == "map":
@@ -149,6 +149,9 @@ class OccupancyGrid:
         raise ParameterError(f"unknown frame {frame!r}; known frames: 'map', 'pixel'")
 
 
-def image_rows(array: NDArray[np.generic]) -> NDArray[np.generic]:
+_T = TypeVar("_T", bound=np.generic)
+
+
+def image_rows(array: NDArray[_T]) -> NDArray[_T]:
     """Flip between grid rows (row 0 = bottom) and image rows (row 0 = top)."""
     return np.asarray(array)[::-1]

@@ -133,10 +133,14 @@ def parse_map_yaml(text: str | bytes) -> LoadParameters:
     except RecursionError as err:
         raise MapFormatError("map YAML is nested too deeply; a map YAML is a flat mapping") from err
     if not isinstance(doc, dict):
-        raise MapFormatError(f"map YAML must be a mapping of keys {list(_YAML_KEYS)}, got {type(doc).__name__}")
+        raise MapFormatError(
+            f"map YAML must be a mapping of keys {list(_YAML_KEYS)}, got {type(doc).__name__}"
+        )
     missing = [k for k in _REQUIRED_YAML_KEYS if k not in doc]
     if missing:
-        raise MapFormatError(f"map YAML is missing required key(s) {missing}; required: {list(_REQUIRED_YAML_KEYS)}")
+        raise MapFormatError(
+            f"map YAML is missing required key(s) {missing}; required: {list(_REQUIRED_YAML_KEYS)}"
+        )
     extra = sorted(str(k) for k in doc if k not in _YAML_KEYS)
     if extra:
         raise MapFormatError(f"map YAML has unknown key(s) {extra}; accepted keys: {list(_YAML_KEYS)}")
@@ -207,7 +211,9 @@ def image_size(data: bytes) -> tuple[int, int]:
     if data[:1] == b"P" and data[1:2] in b"123456" and len(data) >= 2:
         _, w, h, _, _ = _pnm_header(data)
         return w, h
-    raise MapFormatError("image is neither PNG nor PGM/PPM (accepted: PNG gray/gray+alpha/RGB/RGBA, PGM, PPM)")
+    raise MapFormatError(
+        "image is neither PNG nor PGM/PPM (accepted: PNG gray/gray+alpha/RGB/RGBA, PGM, PPM)"
+    )
 
 
 def _decode_pnm(data: bytes) -> tuple[NDArray[np.float64], int]:
@@ -249,7 +255,9 @@ def decode_image(data: bytes, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> tuple[
     if w <= 0 or h <= 0:
         raise MapFormatError(f"image has no pixels ({w}x{h})")
     if w * h > max_pixels:
-        raise MapTooLargeError(f"image of {w}x{h} = {w * h} pixels exceeds the maximum of {max_pixels} pixels")
+        raise MapTooLargeError(
+            f"image of {w}x{h} = {w * h} pixels exceeds the maximum of {max_pixels} pixels"
+        )
     if data[:1] == b"P":
         values, _ = _decode_pnm(data)
         return values, False
@@ -338,7 +346,9 @@ def _get(obj: Any, key: str, where: str) -> Any:
     if not isinstance(obj, Mapping):
         raise MapFormatError(f"{where} must be an object, got {type(obj).__name__}")
     if key not in obj:
-        raise MapFormatError(f"OccupancyGrid JSON is missing '{where}.{key}'" if where else f"missing '{key}'")
+        raise MapFormatError(
+            f"OccupancyGrid JSON is missing '{where}.{key}'" if where else f"missing '{key}'"
+        )
     return obj[key]
 
 
@@ -350,7 +360,9 @@ def grid_from_occupancy_json(doc: Any, *, max_pixels: int = DEFAULT_MAX_PIXELS) 
     row-major from cell (0, 0) (the bottom row first); yaw from the quaternion.
     """
     if not isinstance(doc, Mapping):
-        raise MapFormatError(f"OccupancyGrid JSON must be an object with 'info' and 'data', got {type(doc).__name__}")
+        raise MapFormatError(
+            f"OccupancyGrid JSON must be an object with 'info' and 'data', got {type(doc).__name__}"
+        )
     info = _get(doc, "info", "")
     res = _check_resolution(_get(info, "resolution", "info"))
     dims = []
@@ -396,7 +408,9 @@ def grid_from_occupancy_json(doc: Any, *, max_pixels: int = DEFAULT_MAX_PIXELS) 
         )
     if height == 0 or width == 0:
         raise MapFormatError(f"grid has no cells ({width}x{height})")
-    return OccupancyGrid(arr.astype(np.int8).reshape(height, width), res, (ox, oy, _yaw_from_quaternion(quat)))
+    return OccupancyGrid(
+        arr.astype(np.int8).reshape(height, width), res, (ox, oy, _yaw_from_quaternion(quat))
+    )
 
 
 def _read(path: Path, what: str) -> bytes:

@@ -45,8 +45,9 @@ def _overlaps(a: NDArray[np.integer], b: NDArray[np.integer]) -> sp.csr_array:
     a = a.ravel().astype(np.int64)
     b = b.ravel().astype(np.int64)
     both = (a > 0) & (b > 0)
-    return sp.coo_array((np.ones(int(both.sum())), (a[both], b[both])),
-                        shape=(int(a.max()) + 1, int(b.max()) + 1)).tocsr()
+    return sp.coo_array(
+        (np.ones(int(both.sum())), (a[both], b[both])), shape=(int(a.max()) + 1, int(b.max()) + 1)
+    ).tocsr()
 
 
 def _dropped(labels: NDArray[np.integer], min_pixels: int) -> NDArray[np.int64]:

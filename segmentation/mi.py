@@ -162,8 +162,12 @@ def mutual_information(
     h_xy = np.maximum(h_xy, 0.0)
     i_xy = h_x[i] - h_xy
     i_yx = h_x[j] - h_xy
-    pick = {"mean": lambda a, b: 0.5 * (a + b), "min": np.minimum, "max": np.maximum}[symmetry]
-    w = pick(i_xy, i_yx)
+    if symmetry == "mean":
+        w = 0.5 * (i_xy + i_yx)
+    elif symmetry == "min":
+        w = np.minimum(i_xy, i_yx)
+    else:
+        w = np.maximum(i_xy, i_yx)
     if empty == "zero_mi":
         w = np.where(has, w, 0.0)
     return w

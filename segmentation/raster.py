@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import cv2
 import numpy as np
 from numpy.typing import NDArray
@@ -20,9 +22,11 @@ def paint_leaves(qt: Quadtree, leaf_labels: NDArray[np.int64], shape: tuple[int,
     lut = np.concatenate([[NO_REGION], np.asarray(leaf_labels, np.int64) + 1]).astype(np.int32)
     coarse = lut[ids + 1]
     h, w = coarse.shape
-    if qt.finest > 1:  # nearest-neighbour upscaling by a whole factor repeats every node exactly
-        coarse = cv2.resize(coarse, (w * qt.finest, h * qt.finest), interpolation=cv2.INTER_NEAREST_EXACT)
-    return np.ascontiguousarray(coarse[: shape[0], : shape[1]])
+    if qt.finest == 1:
+        return np.ascontiguousarray(coarse[: shape[0], : shape[1]])
+    # nearest-neighbour upscaling by a whole factor repeats every node exactly
+    fine = cv2.resize(coarse, (w * qt.finest, h * qt.finest), interpolation=cv2.INTER_NEAREST_EXACT)
+    return np.ascontiguousarray(fine[: shape[0], : shape[1]], dtype=np.int32)
 
 
 def fill_free(
@@ -64,7 +68,7 @@ def fill_free(
     return out
 
 
-def _grow(cur: NDArray[np.generic], todo_u8: NDArray[np.uint8], max_steps: int) -> None:
+def _grow(cur: NDArray[Any], todo_u8: NDArray[np.uint8], max_steps: int) -> None:
     """Grow labels into the ``todo`` cells in place, one 4-connected step at a time."""
     for _ in range(max_steps):
         grown = cv2.dilate(cur, _CROSS)

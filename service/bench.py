@@ -54,7 +54,11 @@ def _timed_run(path: Path, method: str, params: Mapping[str, Any]) -> dict[str, 
 
 
 def stage_timings(
-    folder: str | Path, *, method: str = "mi_clearance", params: Mapping[str, Any] | None = None, repeat: int = 3
+    folder: str | Path,
+    *,
+    method: str = "mi_clearance",
+    params: Mapping[str, Any] | None = None,
+    repeat: int = 3,
 ) -> dict[str, dict[str, float]]:
     """Best-of-``repeat`` stage timings (seconds) of every plain map of a benchmark folder."""
     out = {}
@@ -87,8 +91,14 @@ def _scaling_point(tiles: int, min_cell_m: float, method: str, k: int | None) ->
     t1 = time.perf_counter()
     n = len(seg.leaves)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
-    return {"cells": float(grid.width * grid.height), "leaves": float(n), "seconds": t1 - t0,
-            "us_per_leaf": 1e6 * (t1 - t0) / max(n, 1), "peak_rss_gib": rss, "regions": float(seg.n_regions)}
+    return {
+        "cells": float(grid.width * grid.height),
+        "leaves": float(n),
+        "seconds": t1 - t0,
+        "us_per_leaf": 1e6 * (t1 - t0) / max(n, 1),
+        "peak_rss_gib": rss,
+        "regions": float(seg.n_regions),
+    }
 
 
 def scaling_child(tiles: int, min_cell_m: float, method: str, k: int | None) -> dict[str, float]:
@@ -107,11 +117,23 @@ def scaling(points: list[tuple[int, float]], *, spectral_up_to: int = 2) -> list
     """Scaling curve of the default method, and of spectral on the smaller maps."""
     rows: list[dict[str, Any]] = []
     for tiles, cell in points:
-        rows.append({"method": "mi_clearance", "tiles": tiles, "min_cell_m": cell,
-                     **scaling_child(tiles, cell, "mi_clearance", None)})
+        rows.append(
+            {
+                "method": "mi_clearance",
+                "tiles": tiles,
+                "min_cell_m": cell,
+                **scaling_child(tiles, cell, "mi_clearance", None),
+            }
+        )
         if tiles <= spectral_up_to:
-            rows.append({"method": "spectral", "tiles": tiles, "min_cell_m": cell,
-                         **scaling_child(tiles, cell, "spectral", 20 * tiles * tiles)})
+            rows.append(
+                {
+                    "method": "spectral",
+                    "tiles": tiles,
+                    "min_cell_m": cell,
+                    **scaling_child(tiles, cell, "spectral", 20 * tiles * tiles),
+                }
+            )
     return rows
 
 
@@ -135,8 +157,12 @@ def _anchor_moved(grid: OccupancyGrid, left: int, top: int) -> OccupancyGrid:
 
 
 def stability(
-    folder: str | Path, *, method: str = "mi_clearance", params: Mapping[str, Any] | None = None,
-    left: int = 5, top: int = 3,
+    folder: str | Path,
+    *,
+    method: str = "mi_clearance",
+    params: Mapping[str, Any] | None = None,
+    left: int = 5,
+    top: int = 3,
 ) -> dict[str, dict[str, float]]:
     """Per map, the share of the labelled area that changes region when the map is shifted.
 
@@ -152,8 +178,10 @@ def stability(
         b = segment(_shifted(grid, left, top), method=method, **p).label_raster
         c = segment(_anchor_moved(grid, left, top), method=method, **p).label_raster
         c = c[: grid.height, left + 2 :]
-        out[f"{m.name}/{m.variant}"] = {"padded": changed_fraction(a, b[: grid.height, left:]),
-                                        "anchor": changed_fraction(a, c)}
+        out[f"{m.name}/{m.variant}"] = {
+            "padded": changed_fraction(a, b[: grid.height, left:]),
+            "anchor": changed_fraction(a, c),
+        }
     return out
 
 
@@ -163,5 +191,7 @@ def print_stage_table(rows: Mapping[str, Mapping[str, float]]) -> None:
     for name, r in rows.items():
         print(f"{name:18s} {int(r['leaves']):7d} " + " ".join(f"{1000 * r.get(c, 0.0):8.1f}" for c in cols))
     for label, fn in (("median", statistics.median), ("max", max)):
-        print(f"{label:18s} {'':7s} " + " ".join(f"{1000 * fn([r.get(c, 0.0) for r in rows.values()]):8.1f}"
-                                                 for c in cols))
+        print(
+            f"{label:18s} {'':7s} "
+            + " ".join(f"{1000 * fn([r.get(c, 0.0) for r in rows.values()]):8.1f}" for c in cols)
+        )

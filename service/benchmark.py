@@ -26,8 +26,17 @@ from segmentation.io import decode_image
 from segmentation.metrics import gt_rooms, score
 
 __all__ = [
-    "BenchmarkMap", "MapResult", "find_maps", "load_benchmark_image", "ground_truth", "evaluate_map", "evaluate",
-    "summarise", "results_json", "print_results", "leave_one_out",
+    "BenchmarkMap",
+    "MapResult",
+    "find_maps",
+    "load_benchmark_image",
+    "ground_truth",
+    "evaluate_map",
+    "evaluate",
+    "summarise",
+    "results_json",
+    "print_results",
+    "leave_one_out",
 ]
 
 RESOLUTION = 0.05
@@ -87,7 +96,11 @@ def ground_truth(path: str | Path) -> NDArray[np.int32]:
 
 
 def evaluate_map(
-    m: BenchmarkMap, *, method: str, params: Mapping[str, Any], score_polygons: bool = True,
+    m: BenchmarkMap,
+    *,
+    method: str,
+    params: Mapping[str, Any],
+    score_polygons: bool = True,
     render_to: Path | None = None,
 ) -> MapResult:
     """Segment one benchmark map and score the GeoJSON polygons and the label raster."""
@@ -119,8 +132,9 @@ def evaluate_map(
 
         render_to.mkdir(parents=True, exist_ok=True)
         (render_to / f"{m.name}_{m.variant}.png").write_bytes(polygons.render_png(seg))
-    return MapResult(m.name, m.variant, recall, precision, rs.recall, rs.precision, rs.n_rooms,
-                     rs.n_segments, timings)
+    return MapResult(
+        m.name, m.variant, recall, precision, rs.recall, rs.precision, rs.n_rooms, rs.n_segments, timings
+    )
 
 
 def summarise(results: list[MapResult]) -> dict[str, dict[str, float]]:
@@ -133,24 +147,34 @@ def summarise(results: list[MapResult]) -> dict[str, dict[str, float]]:
         rec = [r.recall for r in rs]
         pre = [r.precision for r in rs]
         out[variant] = {
-            "recall_mean": statistics.fmean(rec), "recall_std": statistics.pstdev(rec),
-            "precision_mean": statistics.fmean(pre), "precision_std": statistics.pstdev(pre),
+            "recall_mean": statistics.fmean(rec),
+            "recall_std": statistics.pstdev(rec),
+            "precision_mean": statistics.fmean(pre),
+            "precision_std": statistics.pstdev(pre),
             "n_maps": len(rs),
         }
     return out
 
 
 def evaluate(
-    folder: str | Path, *, method: str = "mi", params: Mapping[str, Any] | None = None,
-    variants: Iterable[str] = ("plain", "furnished"), score_polygons: bool = True,
+    folder: str | Path,
+    *,
+    method: str = "mi",
+    params: Mapping[str, Any] | None = None,
+    variants: Iterable[str] = ("plain", "furnished"),
+    score_polygons: bool = True,
     render_to: Path | None = None,
 ) -> tuple[list[MapResult], dict[str, dict[str, float]]]:
     """Run a method over every map of a benchmark folder; per-map results and the summary."""
     maps = find_maps(folder, variants)
     if not maps:
         raise FileNotFoundError(f"no benchmark maps (NAME_gt_segmentation.png) in {folder}")
-    results = [evaluate_map(m, method=method, params=params or {}, score_polygons=score_polygons,
-                            render_to=render_to) for m in maps]
+    results = [
+        evaluate_map(
+            m, method=method, params=params or {}, score_polygons=score_polygons, render_to=render_to
+        )
+        for m in maps
+    ]
     return results, summarise(results)
 
 
@@ -160,22 +184,32 @@ def results_json(results: list[MapResult], summary: Mapping[str, Any], **meta: A
 
 def print_results(results: list[MapResult], summary: Mapping[str, Mapping[str, float]]) -> None:
     """The per-map table and the summary, as ``regionmap evaluate`` prints them."""
-    print(f"{'map':18s} {'variant':9s} {'recall':>7s} {'precis.':>7s} {'rooms':>5s} {'segs':>5s} "
-          f"{'time ms':>8s}  raster R/P")
+    print(
+        f"{'map':18s} {'variant':9s} {'recall':>7s} {'precis.':>7s} {'rooms':>5s} {'segs':>5s} "
+        f"{'time ms':>8s}  raster R/P"
+    )
     for r in results:
         seg_ms = 1000 * sum(v for k, v in r.timings.items() if k not in ("load",))
         flag = ""
         if abs(r.recall - r.raster_recall) > 0.5 or abs(r.precision - r.raster_precision) > 0.5:
             flag = "  <- polygons differ from the label raster by more than 0.5 points"
-        print(f"{r.name:18s} {r.variant:9s} {r.recall:7.1f} {r.precision:7.1f} {r.n_rooms:5d} {r.n_segments:5d} "
-              f"{seg_ms:8.1f}  {r.raster_recall:.1f}/{r.raster_precision:.1f}{flag}")
+        print(
+            f"{r.name:18s} {r.variant:9s} {r.recall:7.1f} {r.precision:7.1f} {r.n_rooms:5d} "
+            f"{r.n_segments:5d} {seg_ms:8.1f}  {r.raster_recall:.1f}/{r.raster_precision:.1f}{flag}"
+        )
     for variant, s in summary.items():
-        print(f"{variant:9s} mean recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}   "
-              f"precision {s['precision_mean']:.1f} +- {s['precision_std']:.1f}   ({s['n_maps']} maps)")
+        print(
+            f"{variant:9s} mean recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}   "
+            f"precision {s['precision_mean']:.1f} +- {s['precision_std']:.1f}   ({s['n_maps']} maps)"
+        )
 
 
 def leave_one_out(
-    folder: str | Path, *, method: str, grid: Mapping[str, list[Any]], base: Mapping[str, Any] | None = None,
+    folder: str | Path,
+    *,
+    method: str,
+    grid: Mapping[str, list[Any]],
+    base: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Leave-one-out choice of parameters over the maps of a folder.
 
@@ -196,19 +230,28 @@ def leave_one_out(
     def f1(r: MapResult) -> float:
         return 2 * r.recall * r.precision / max(r.recall + r.precision, 1e-9)
 
-    folds = []
+    folds: list[dict[str, Any]] = []
     for k, m in enumerate(maps):
         same = [i for i, other in enumerate(maps) if other.variant == m.variant and i != k]
         best = max(range(len(combos)), key=lambda c: statistics.fmean(f1(table[c][i]) for i in same))
         held = table[best][k]
-        folds.append({"map": m.name, "variant": m.variant, "chosen": combos[best],
-                      "recall": held.recall, "precision": held.precision})
+        folds.append(
+            {
+                "map": m.name,
+                "variant": m.variant,
+                "chosen": combos[best],
+                "recall": held.recall,
+                "precision": held.precision,
+            }
+        )
     out: dict[str, Any] = {"folds": folds, "combos": len(combos)}
     for variant in ("plain", "furnished"):
         fs = [f for f in folds if f["variant"] == variant]
         if fs:
-            out[variant] = {"recall_mean": statistics.fmean(f["recall"] for f in fs),
-                            "recall_std": statistics.pstdev(f["recall"] for f in fs),
-                            "precision_mean": statistics.fmean(f["precision"] for f in fs),
-                            "precision_std": statistics.pstdev(f["precision"] for f in fs)}
+            out[variant] = {
+                "recall_mean": statistics.fmean(f["recall"] for f in fs),
+                "recall_std": statistics.pstdev(f["recall"] for f in fs),
+                "precision_mean": statistics.fmean(f["precision"] for f in fs),
+                "precision_std": statistics.pstdev(f["precision"] for f in fs),
+            }
     return out

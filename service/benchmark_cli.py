@@ -32,29 +32,40 @@ def _params(values: list[str] | None) -> dict[str, Any]:
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``evaluate`` and ``bench`` sub-commands to the ``regionmap`` parser."""
     ev = sub.add_parser(
-        "evaluate", help="score a method on a room-segmentation benchmark folder (Bormann et al. 2016)",
+        "evaluate",
+        help="score a method on a room-segmentation benchmark folder (Bormann et al. 2016)",
         description="Runs a method over every map of DATASET_DIR (NAME.png, NAME_furnitures.png, "
-        "NAME_gt_segmentation.png, as in ipa_room_segmentation's test maps; free = gray > 250, 0.05 m/px) and "
+        "NAME_gt_segmentation.png, as in ipa_room_segmentation's test maps; free = gray > 250, 0.05 m/px) "
+        "and "
         "prints recall / precision per map and mean +- std over maps, plain and furnished apart. The score "
         "is that of the GeoJSON polygons rasterised back by pixel centres; the label raster's score is shown "
-        "beside it.")
+        "beside it.",
+    )
     ev.add_argument("dataset", type=Path, metavar="DATASET_DIR")
     ev.add_argument("--method", default="mi_clearance", choices=sorted(METHODS))
     ev.add_argument("--param", action="append", metavar="NAME=VALUE", help="a method parameter (repeatable)")
     ev.add_argument("--variants", default="plain,furnished", help="comma-separated: plain, furnished")
-    ev.add_argument("--json", type=Path, metavar="FILE", help="write every figure to FILE for later comparison")
+    ev.add_argument(
+        "--json", type=Path, metavar="FILE", help="write every figure to FILE for later comparison"
+    )
     ev.add_argument("--render", type=Path, metavar="DIR", help="write each map's rendered result to DIR")
     ev.add_argument("--k-from-gt", action="store_true", help="spectral: set k to each map's true room count")
     ev.add_argument("--seeds", default="0", help="spectral: comma-separated seeds; results per seed")
-    ev.add_argument("--loo", action="store_true",
-                    help="leave-one-out choice of threshold and door_max_m (mi_clearance) or threshold (mi)")
+    ev.add_argument(
+        "--loo",
+        action="store_true",
+        help="leave-one-out choice of threshold and door_max_m (mi_clearance) or threshold (mi)",
+    )
     ev.set_defaults(run=_evaluate)
 
-    be = sub.add_parser("bench", help="stage timings on a benchmark folder, scaling to 10000x10000, stability",
-                        description="Prints per-map stage timings (best of 3), their median and maximum; with "
-                        "--scaling the time per leaf on generated office floors up to 10000x10000 cells and the "
-                        "spectral baseline beside it; with --stability the share of labelled area that changes "
-                        "region when the map is shifted by 5 px left and 3 px top.")
+    be = sub.add_parser(
+        "bench",
+        help="stage timings on a benchmark folder, scaling to 10000x10000, stability",
+        description="Prints per-map stage timings (best of 3), their median and maximum; with "
+        "--scaling the time per leaf on generated office floors up to 10000x10000 cells and the "
+        "spectral baseline beside it; with --stability the share of labelled area that changes "
+        "region when the map is shifted by 5 px left and 3 px top.",
+    )
     be.add_argument("dataset", type=Path, metavar="DATASET_DIR", nargs="?")
     be.add_argument("--method", default="mi_clearance", choices=sorted(METHODS))
     be.add_argument("--param", action="append", metavar="NAME=VALUE")
@@ -70,17 +81,24 @@ def _evaluate(args: argparse.Namespace) -> int:
     params = _params(args.param)
     variants = tuple(v.strip() for v in args.variants.split(","))
     if args.loo:
-        grid = ({"threshold": [0.6, 0.7, 0.8], "door_max_m": [1.5, 1.8, 2.2]} if args.method == "mi_clearance"
-                else {"threshold": [1.6, 1.8, 2.0, 2.2, 2.4]})
+        grid = (
+            {"threshold": [0.6, 0.7, 0.8], "door_max_m": [1.5, 1.8, 2.2]}
+            if args.method == "mi_clearance"
+            else {"threshold": [1.6, 1.8, 2.0, 2.2, 2.4]}
+        )
         out = leave_one_out(args.dataset, method=args.method, grid=grid, base=params)
         for f in out["folds"]:
-            print(f"{f['map']:18s} {f['variant']:9s} chosen {f['chosen']}  held-out {f['recall']:.1f} / "
-                  f"{f['precision']:.1f}")
+            print(
+                f"{f['map']:18s} {f['variant']:9s} chosen {f['chosen']}  held-out {f['recall']:.1f} / "
+                f"{f['precision']:.1f}"
+            )
         for v in ("plain", "furnished"):
             if v in out:
                 s = out[v]
-                print(f"leave-one-out {v}: recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}, precision "
-                      f"{s['precision_mean']:.1f} +- {s['precision_std']:.1f}")
+                print(
+                    f"leave-one-out {v}: recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}, precision "
+                    f"{s['precision_mean']:.1f} +- {s['precision_std']:.1f}"
+                )
         if args.json:
             args.json.write_text(json.dumps(out, indent=2))
         return 0
@@ -92,14 +110,17 @@ def _evaluate(args: argparse.Namespace) -> int:
             p["seed"] = seed
         if args.k_from_gt:
             p["k"] = "from_gt"
-        results, summary = evaluate(args.dataset, method=args.method, params=p, variants=variants,
-                                    render_to=args.render)
+        results, summary = evaluate(
+            args.dataset, method=args.method, params=p, variants=variants, render_to=args.render
+        )
         if seed is not None:
             print(f"-- seed {seed}")
         print_results(results, summary)
         everything.append({"seed": seed, "json": json.loads(results_json(results, summary))})
     if args.json:
-        args.json.write_text(json.dumps({"method": args.method, "params": params, "runs": everything}, indent=2))
+        args.json.write_text(
+            json.dumps({"method": args.method, "params": params, "runs": everything}, indent=2)
+        )
     return 0
 
 
@@ -113,11 +134,15 @@ def _bench(args: argparse.Namespace) -> int:
     if args.scaling:
         points = [(1, 0.4), (1, 0.1), (2, 0.05), (4, 0.1), (10, 0.2), (10, 0.1), (6, 0.05)]
         rows_s = bench.scaling(points)
-        print(f"{'method':13s} {'tiles':>5s} {'cell m':>6s} {'cells':>11s} {'leaves':>8s} {'s':>7s} "
-              f"{'us/leaf':>8s} {'peak GiB':>8s}")
+        print(
+            f"{'method':13s} {'tiles':>5s} {'cell m':>6s} {'cells':>11s} {'leaves':>8s} {'s':>7s} "
+            f"{'us/leaf':>8s} {'peak GiB':>8s}"
+        )
         for r in rows_s:
-            print(f"{r['method']:13s} {r['tiles']:5d} {r['min_cell_m']:6.2f} {int(r['cells']):11d} "
-                  f"{int(r['leaves']):8d} {r['seconds']:7.2f} {r['us_per_leaf']:8.1f} {r['peak_rss_gib']:8.2f}")
+            print(
+                f"{r['method']:13s} {r['tiles']:5d} {r['min_cell_m']:6.2f} {int(r['cells']):11d} "
+                f"{int(r['leaves']):8d} {r['seconds']:7.2f} {r['us_per_leaf']:8.1f} {r['peak_rss_gib']:8.2f}"
+            )
         out["scaling"] = rows_s
     if args.stability and args.dataset is not None:
         st = bench.stability(args.dataset, method=args.method, params=params)
@@ -126,7 +151,9 @@ def _bench(args: argparse.Namespace) -> int:
             print(f"{name:28s} {100 * fr['padded']:9.2f} {100 * fr['anchor']:9.2f}")
         for kind in ("padded", "anchor"):
             vals = [fr[kind] for fr in st.values()]
-            print(f"stability ({kind}): mean {100 * statistics.fmean(vals):.2f} %, max {100 * max(vals):.2f} %")
+            print(
+                f"stability ({kind}): mean {100 * statistics.fmean(vals):.2f} %, max {100 * max(vals):.2f} %"
+            )
         out["stability"] = st
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))

@@ -14,8 +14,10 @@ import pytest
 from segmentation.metrics import changed_fraction, gt_rooms, score
 
 IPA = Path(os.environ.get("REGIONMAP_IPA_DIR", Path(__file__).resolve().parents[2] / "shared/datasets/ipa"))
-needs_ipa = pytest.mark.skipif(not (IPA / "office_a_gt_segmentation.png").exists(),
-                               reason=f"benchmark maps not found at {IPA} (set REGIONMAP_IPA_DIR)")
+needs_ipa = pytest.mark.skipif(
+    not (IPA / "office_a_gt_segmentation.png").exists(),
+    reason=f"benchmark maps not found at {IPA} (set REGIONMAP_IPA_DIR)",
+)
 
 
 def test_score_worked_example():
@@ -71,28 +73,53 @@ def small_dataset(tmp_path_factory):
 @needs_ipa
 def test_evaluate_scores_polygons_like_the_raster(small_dataset, tmp_path):
     out = tmp_path / "r.json"
-    done = subprocess.run(["regionmap", "evaluate", str(small_dataset), "--json", str(out), "--render",
-                           str(tmp_path / "png")], capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        ["regionmap", "evaluate", str(small_dataset), "--json", str(out), "--render", str(tmp_path / "png")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "plain     mean recall" in done.stdout and "furnished mean recall" in done.stdout
     runs = json.loads(out.read_text())["runs"][0]["json"]["maps"]
-    assert {(m["name"], m["variant"]) for m in runs} == {("Freiburg52_scan", "plain"),
-                                                         ("Freiburg52_scan", "furnished")}
+    assert {(m["name"], m["variant"]) for m in runs} == {
+        ("Freiburg52_scan", "plain"),
+        ("Freiburg52_scan", "furnished"),
+    }
     for m in runs:
-        assert abs(m["recall"] - m["raster_recall"]) <= 0.5 and abs(m["precision"] - m["raster_precision"]) <= 0.5
+        assert (
+            abs(m["recall"] - m["raster_recall"]) <= 0.5
+            and abs(m["precision"] - m["raster_precision"]) <= 0.5
+        )
         assert m["recall"] > 85 and m["precision"] > 85  # the default cuts this office's doors
     assert (tmp_path / "png" / "Freiburg52_scan_plain.png").stat().st_size > 1000
 
 
 @needs_ipa
 def test_spectral_with_true_room_count_per_seed(small_dataset):
-    done = subprocess.run(["regionmap", "evaluate", str(small_dataset), "--method", "spectral", "--k-from-gt",
-                           "--seeds", "0,1", "--variants", "plain"], capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [
+            "regionmap",
+            "evaluate",
+            str(small_dataset),
+            "--method",
+            "spectral",
+            "--k-from-gt",
+            "--seeds",
+            "0,1",
+            "--variants",
+            "plain",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert done.stdout.count("-- seed") == 2
 
 
 @needs_ipa
 def test_bench_prints_stage_table_and_stability(small_dataset):
-    done = subprocess.run(["regionmap", "bench", str(small_dataset), "--stability"], capture_output=True,
-                          text=True, check=True)
+    done = subprocess.run(
+        ["regionmap", "bench", str(small_dataset), "--stability"], capture_output=True, text=True, check=True
+    )
     for word in ("quadtree", "median", "max", "stability (padded): mean 0.00 %", "stability (anchor): mean"):
         assert word in done.stdout

@@ -8,13 +8,13 @@ from segmentation import ParameterError
 from segmentation.chowliu import canonical_labels, cut, merge_small_regions, recut_region, spanning_forest
 
 # a path 0-1-2-3-4 plus chords; weights chosen so that the forest is known
-I = np.array([0, 1, 2, 3, 0, 1, 5])
-J = np.array([1, 2, 3, 4, 2, 3, 6])
-W = np.array([3.0, 1.0, 2.5, 0.5, 2.0, 2.0, 1.0])
+NI = np.array([0, 1, 2, 3, 0, 1, 5])
+NJ = np.array([1, 2, 3, 4, 2, 3, 6])
+NW = np.array([3.0, 1.0, 2.5, 0.5, 2.0, 2.0, 1.0])
 
 
 def test_forest_is_maximal_with_n_minus_c_edges():
-    t = spanning_forest(I, J, W, 7)
+    t = spanning_forest(NI, NJ, NW, 7)
     assert len(t.edges) == 7 - 2  # n - c edges: 7 nodes, 2 components
     assert t.edges.tolist() == [[0, 1], [2, 3], [0, 2], [5, 6], [3, 4]]
     assert list(t.weights) == sorted(t.weights, reverse=True)
@@ -37,11 +37,11 @@ def test_ties_broken_by_index_deterministically():
     ],
 )
 def test_cut_equals_components_of_heavy_edges(threshold, expected):
-    assert cut(spanning_forest(I, J, W, 7), threshold).tolist() == expected
+    assert cut(spanning_forest(NI, NJ, NW, 7), threshold).tolist() == expected
 
 
 def test_recut_one_region_only():
-    t = spanning_forest(I, J, W, 7)
+    t = spanning_forest(NI, NJ, NW, 7)
     base = cut(t, 0.0)
     again = recut_region(t, base, 0, 2.6)
     assert again.tolist() == [0, 0, 1, 2, 3, 4, 4]  # region 1 (nodes 5, 6) untouched

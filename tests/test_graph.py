@@ -62,7 +62,9 @@ def test_mi_empty_support_rules():
     i, j = np.array([0]), np.array([1])
     assert mutual_information(adj, i, j, empty="zero_entropy")[0] == 0.0  # H(N|x) = 0 for one neighbour
     three = sp.csr_array(np.array([[0, 1, 1], [1, 0, 0], [1, 0, 0]], float))
-    assert mutual_information(three, np.array([0]), np.array([1]), empty="zero_entropy")[0] == pytest.approx(0.5)
+    assert mutual_information(three, np.array([0]), np.array([1]), empty="zero_entropy")[0] == pytest.approx(
+        0.5
+    )
     assert mutual_information(three, np.array([0]), np.array([1]), empty="zero_mi")[0] == 0.0
     # self support: x and y support the pair with weight l(x,y)^2 each -> H(N|x,y) = 1,
     # so I(0,1) = 1 - 1 and I(1,0) = 0 - 1: the mean is -0.5 (MI can go negative under this rule)
@@ -86,7 +88,8 @@ def test_clearance_bottleneck_at_a_door():
     d = clearance(free, 0.05, finest=qt.finest)
     b = bottlenecks(qt, d, i, j)
     crossing = (qt.leaves.col[i] < 16) & (qt.leaves.col[j] + qt.leaves.size[j] > 16) | (
-        (qt.leaves.col[j] < 16) & (qt.leaves.col[i] + qt.leaves.size[i] > 16))
+        (qt.leaves.col[j] < 16) & (qt.leaves.col[i] + qt.leaves.size[i] > 16)
+    )
     door_links = b[crossing]
     assert door_links.max() <= 0.05 * 1.5  # nowhere wider than the 2-cell door
     assert peaks(qt, d).max() >= 0.05 * 7

@@ -19,15 +19,15 @@ from segmentation.io import (
     parse_map_yaml,
 )
 
-YAML = "image: m.pgm\nresolution: 0.1\norigin: [1.0, 2.0, 0.5]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+YAML = (
+    "image: m.pgm\nresolution: 0.1\norigin: [1.0, 2.0, 0.5]\nnegate: 0\n"
+    "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+)
 
 
 def pgm(rows, maxval=255):
     h, w = len(rows), len(rows[0])
-    if maxval > 255:
-        body = np.array(rows, dtype=">u2").tobytes()
-    else:
-        body = bytes(v for r in rows for v in r)
+    body = np.array(rows, dtype=">u2").tobytes() if maxval > 255 else bytes(v for r in rows for v in r)
     return f"P5\n# comment\n{w} {h}\n{maxval}\n".encode() + body
 
 
@@ -71,7 +71,10 @@ def test_gray_alpha_is_averaged_in_trinary_and_unknown_in_scale():
     assert int(grid_from_image(png(img)).cells[0, 0]) == UNKNOWN
     # the same without alpha: shade 0.706 -> occ 0.294 -> unknown too; white transparent in scale -> unknown
     white_transparent = np.dstack([np.full((1, 1), 255, np.uint8)] * 3 + [np.zeros((1, 1), np.uint8)])
-    assert int(grid_from_image(png(white_transparent), LoadParameters(mode=MapMode.SCALE)).cells[0, 0]) == UNKNOWN
+    assert (
+        int(grid_from_image(png(white_transparent), LoadParameters(mode=MapMode.SCALE)).cells[0, 0])
+        == UNKNOWN
+    )
     # trinary: white transparent has shade 0.75 -> occ 0.25 -> unknown (alpha averaged in)
     assert int(grid_from_image(png(white_transparent)).cells[0, 0]) == UNKNOWN
 
@@ -110,9 +113,15 @@ def test_size_is_read_from_the_header_before_decoding():
 
 def test_occupancy_json_roundtrip_and_yaw():
     doc = {
-        "info": {"resolution": 0.5, "width": 3, "height": 2,
-                 "origin": {"position": {"x": 1.0, "y": -1.0, "z": 0.0},
-                            "orientation": {"x": 0.0, "y": 0.0, "z": np.sin(0.25), "w": np.cos(0.25)}}},
+        "info": {
+            "resolution": 0.5,
+            "width": 3,
+            "height": 2,
+            "origin": {
+                "position": {"x": 1.0, "y": -1.0, "z": 0.0},
+                "orientation": {"x": 0.0, "y": 0.0, "z": np.sin(0.25), "w": np.cos(0.25)},
+            },
+        },
         "data": [0, 100, -1, 0, 0, 50],
     }
     g = grid_from_occupancy_json(json.loads(json.dumps(doc)))
@@ -147,10 +156,15 @@ def test_yaml_errors(text, match):
 BAD_JSON = [
     ([], "must be an object"),
     ({"data": []}, "missing 'info'"),
-    ({"info": {"resolution": 0.05, "width": 2, "height": 2}, "data": [0, 0, 0]},
-     r"len\(data\) = 3 but info.width \* info.height = 2 \* 2 = 4"),
+    (
+        {"info": {"resolution": 0.05, "width": 2, "height": 2}, "data": [0, 0, 0]},
+        r"len\(data\) = 3 but info.width \* info.height = 2 \* 2 = 4",
+    ),
     ({"info": {"resolution": 0.05, "width": 1, "height": 1}, "data": [101]}, "must lie in -1..100"),
-    ({"info": {"resolution": 0.0, "width": 1, "height": 1}, "data": [0]}, "resolution must be finite and > 0"),
+    (
+        {"info": {"resolution": 0.0, "width": 1, "height": 1}, "data": [0]},
+        "resolution must be finite and > 0",
+    ),
     ({"info": {"resolution": 0.05, "width": -1, "height": 1}, "data": []}, "non-negative integer"),
     ({"info": {"resolution": 0.05, "width": 1, "height": 1}, "data": ["x"]}, "integers"),
 ]

@@ -8,7 +8,8 @@ from segmentation.quadtree import decompose, depth_for, finest_side
 
 
 def leaves(qt):
-    return [(int(r), int(c), int(s)) for r, c, s in zip(qt.leaves.row, qt.leaves.col, qt.leaves.size)]
+    rows, cols, sizes = qt.leaves.row, qt.leaves.col, qt.leaves.size
+    return [(int(r), int(c), int(s)) for r, c, s in zip(rows, cols, sizes, strict=True)]
 
 
 def test_8x8_with_a_wall_column():
@@ -16,8 +17,20 @@ def test_8x8_with_a_wall_column():
     free[:, 5] = False  # a wall one cell wide at column 5
     qt = decompose(free)
     assert leaves(qt) == [
-        (0, 0, 4), (0, 4, 1), (0, 6, 2), (1, 4, 1), (2, 4, 1), (2, 6, 2), (3, 4, 1),
-        (4, 0, 4), (4, 4, 1), (4, 6, 2), (5, 4, 1), (6, 4, 1), (6, 6, 2), (7, 4, 1),
+        (0, 0, 4),
+        (0, 4, 1),
+        (0, 6, 2),
+        (1, 4, 1),
+        (2, 4, 1),
+        (2, 6, 2),
+        (3, 4, 1),
+        (4, 0, 4),
+        (4, 4, 1),
+        (4, 6, 2),
+        (5, 4, 1),
+        (6, 4, 1),
+        (6, 6, 2),
+        (7, 4, 1),
     ]
 
 

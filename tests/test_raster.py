@@ -43,4 +43,4 @@ def test_paint_leaves_repeats_every_node_exactly():
     raster = paint_leaves(qt, labels, free.shape)
     for k, (r, c, s) in enumerate(zip(qt.leaves.row, qt.leaves.col, qt.leaves.size, strict=True)):
         assert (raster[r : r + s, c : c + s] == k + 1).all()
-    assert (raster > 0).sum() == int((qt.leaves.size ** 2).sum())
+    assert (raster > 0).sum() == int((qt.leaves.size**2).sum())
