@@ -15,7 +15,8 @@ What it does, all on 127.0.0.1 with servers it starts and stops itself:
    (``--slow-period-s``).
    Reported: throughput, p50/p95/p99 latency, errors, /healthz latency and failures.
 2. **Faults, quiet server.** The same two clients again, with /readyz's ``busy`` count
-   watched: neither holds a worker. Then a map that takes seconds to segment is posted
+   watched: neither holds a worker. A sample map whose YAML part is ``--yaml-mb`` MB, with
+   /healthz probed every 50 ms: the slowest probe. Then a map that takes seconds to segment is posted
    once normally (its time) and once by a client that hangs up after sending it: how
    long that worker stays busy for nobody.
 3. **Time limit.** A second server with ``REGIONMAP_REQUEST_TIMEOUT_S=--timeout-s`` gets that
@@ -372,6 +373,51 @@ async def _wait_idle(url: str, timeout_s: float) -> float | None:
     return None
 
 
+def big_yaml(megabytes: float) -> Payload:
+    """A sample map whose YAML part carries ``megabytes`` of list (a map YAML is a few hundred bytes)."""
+    folder = Path(str(resources.files("service") / "samples"))
+    text = b"image: floorplan.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnotes: [" + b"1, " * int(
+        megabytes * 1e6 / 3) + b"1]\n"
+    payload = _multipart("floorplan", text, (folder / "floorplan.pgm").read_bytes())
+    return Payload(f"yaml/{megabytes:g}MB", payload.body, payload.content_type)
+
+
+async def _health_during(url: str, coro: Any) -> tuple[Any, float]:
+    """Run ``coro`` while GETting /healthz every 50 ms; the slowest probe's latency in seconds."""
+    import httpx
+
+    done = asyncio.Event()
+    worst = 0.0
+
+    async def probe() -> None:
+        nonlocal worst
+        async with httpx.AsyncClient(base_url=url, timeout=600) as client:
+            while not done.is_set():
+                t0 = time.perf_counter()
+                await client.get("/healthz")
+                worst = max(worst, time.perf_counter() - t0)
+                await asyncio.sleep(0.05)
+
+    task = asyncio.create_task(probe())
+    await asyncio.sleep(0.2)
+    try:
+        result = await coro
+    finally:
+        done.set()
+    await task
+    return result, worst
+
+
+async def _post(url: str, p: Payload) -> dict[str, Any]:
+    import httpx
+
+    async with httpx.AsyncClient(base_url=url, timeout=600) as client:
+        t0 = time.perf_counter()
+        r = await client.post("/v1/segment", content=p.body, params=list(p.params),
+                              headers={"content-type": p.content_type})
+        return {"status": r.status_code, "seconds": round(time.perf_counter() - t0, 2)}
+
+
 async def _timed_post(url: str, p: Payload) -> float:
     import httpx
 
@@ -384,7 +430,7 @@ async def _timed_post(url: str, p: Payload) -> float:
 
 
 async def quiet_faults(
-    url: str, payloads: list[Payload], heavy: Payload, slow_period_s: float
+    url: str, payloads: list[Payload], heavy: Payload, slow_period_s: float, yaml_mb: float
 ) -> dict[str, Any]:
     big = max(payloads, key=lambda p: len(p.body))
     cut, cut_trace = await _while_traced(url, disconnect_mid_upload(url, big), asyncio.Event())
@@ -392,6 +438,7 @@ async def quiet_faults(
     sent = asyncio.Event()
     slow_client = slow_upload(url, payloads[0], sent, period_s=slow_period_s)
     slow, slow_trace = await _while_traced(url, slow_client, sent)
+    yaml_answer, yaml_health = await _health_during(url, _post(url, big_yaml(yaml_mb)))
     job_s = await _timed_post(url, heavy)
     t0 = time.perf_counter()
     await disconnect_after_upload(url, heavy)
@@ -399,6 +446,8 @@ async def quiet_faults(
     return {
         "disconnect_mid_upload": {**cut, "max_busy_while_uploading": max(b for _, b in cut_trace)},
         "slow_upload": {**slow, "max_busy_while_uploading": max(b for _, b in slow_trace)},
+        "big_yaml_part": {**yaml_answer, "megabytes": yaml_mb,
+                          "healthz_max_ms": round(1000 * yaml_health, 1)},
         "disconnect_while_computing": {
             "map": heavy.name,
             "worker_busy_for_s": None if idle_after is None else round(time.perf_counter() - t0, 2),
@@ -448,6 +497,9 @@ def verdict(report: dict[str, Any]) -> list[str]:
     for key in ("disconnect_mid_upload", "slow_upload"):
         if q[key]["max_busy_while_uploading"] > 0:
             bad.append(f"{key} held a worker")
+    if q["big_yaml_part"]["healthz_max_ms"] > 1000:
+        bad.append(f"/healthz stalled {q['big_yaml_part']['healthz_max_ms']} ms while a "
+                   f"{q['big_yaml_part']['megabytes']} MB YAML part was parsed")
     t = report["time_limit"]
     if t["status"] != 503 or t["retry_after"] is None:
         bad.append(f"time limit: answered {t['status']} (retry-after {t['retry_after']}), not 503")
@@ -473,7 +525,8 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     with running(workers=args.workers) as server:
         report["load"] = asyncio.run(load_phase(server.url, payloads, clients=args.clients,
                                                 duration=args.duration, slow_period_s=args.slow_period_s))
-        report["quiet_faults"] = asyncio.run(quiet_faults(server.url, payloads, heavy, args.slow_period_s))
+        report["quiet_faults"] = asyncio.run(quiet_faults(server.url, payloads, heavy, args.slow_period_s,
+                                                          args.yaml_mb))
         report["server_log"] = _log_summary(server.log_text())
     with running(workers=args.workers, timeout_s=args.timeout_s) as server:
         report["time_limit"] = asyncio.run(time_limit(server.url, heavy, payloads))
@@ -517,6 +570,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--slow-period-s", type=float, default=0.5,
                         help=f"the slow client writes {SLOW_CHUNK} bytes every this many seconds "
                         "(default 0.5)")
+    parser.add_argument("--yaml-mb", type=float, default=1.0,
+                        help="size of the oversized map YAML part posted once (default 1 MB)")
     parser.add_argument("--json", type=Path, default=None, help="also write the report here")
     args = parser.parse_args(argv)
     report = run(args)

@@ -4,28 +4,42 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from service import loadtest
 
 
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    tmp = tmp_path_factory.mktemp("loadtest")
+    out = tmp / "report.json"
+    loadtest.main(["--duration", "4", "--clients", "4", "--benchmark-dir", str(tmp / "none"),
+                   "--heavy-side", "2500", "--timeout-s", "1", "--slow-period-s", "0.1",
+                   "--yaml-mb", "0.3", "--json", str(out)])
+    return dict(json.loads(out.read_text()))
+
+
 @pytest.mark.e2e
-def test_short_run_passes(tmp_path: Path) -> None:
-    out = tmp_path / "report.json"
-    code = loadtest.main(["--duration", "4", "--clients", "4", "--benchmark-dir", str(tmp_path / "none"),
-                          "--heavy-side", "2500", "--timeout-s", "1", "--slow-period-s", "0.1",
-                          "--json", str(out)])
-    report = json.loads(out.read_text())
-    assert code == 0, report["failed"]
+def test_load_faults_and_time_limit(report: dict[str, Any]) -> None:
     load = report["load"]["summary"]
-    assert load["requests_ok"] > 0 and load["errors"] == 0
+    assert load["requests_ok"] > 0 and load["errors"] == 0, load["error_samples"]
     assert {"p50", "p95", "p99"} <= set(load["latency_ms"])
     assert load["healthz"]["failures"] == 0
-    assert report["quiet_faults"]["disconnect_mid_upload"]["max_busy_while_uploading"] == 0
-    assert report["quiet_faults"]["slow_upload"]["status"] == 200
+    quiet = report["quiet_faults"]
+    assert quiet["disconnect_mid_upload"]["max_busy_while_uploading"] == 0
+    assert quiet["slow_upload"]["status"] == 200 and quiet["slow_upload"]["max_busy_while_uploading"] == 0
     assert report["time_limit"]["status"] == 503 and report["time_limit"]["next_requests"] == [200, 200]
     assert report["server_log"]["error_lines"] == 0, report["server_log"]
+    assert [f for f in report["failed"] if "YAML part" not in f] == []  # that one: test_verdict_passes
+
+
+@pytest.mark.e2e
+@pytest.mark.xfail(strict=True, reason="service/inputs.py parses the map YAML part on the event loop, with "
+                   "no size cap below REGIONMAP_MAX_BODY_BYTES: 0.3 MB of YAML stalls /healthz for seconds")
+def test_verdict_passes(report: dict[str, Any]) -> None:
+    assert report["failed"] == []
 
 
 def test_payloads_are_the_samples_without_a_benchmark_folder(tmp_path: Path) -> None:
