@@ -37,6 +37,7 @@ IMAGE_MEDIA_TYPES = (
 )
 ACCEPTED_MEDIA_TYPES = ("multipart/form-data", *IMAGE_MEDIA_TYPES, "application/json")
 FORM_PARTS = ("yaml", "image")
+MAX_YAML_BYTES = 64 * 1024  # a map YAML is a few hundred bytes; PyYAML takes seconds per megabyte
 _MAX_PARTS = 16
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -130,6 +131,11 @@ async def _read_form(request: Request, settings: Settings) -> tuple[bytes, bytes
                                  f"{sorted(form.keys())}")
         image = await _part(form["image"])
         yaml_text = await _part(form["yaml"]) if "yaml" in form else None
+    if yaml_text is not None and len(yaml_text) > MAX_YAML_BYTES:
+        raise MapTooLargeError(
+            f"the map YAML part is {len(yaml_text)} bytes, more than the {MAX_YAML_BYTES} accepted; a map_server "
+            "YAML holds only image, resolution, origin, negate, occupied_thresh, free_thresh and mode"
+        )
     return image, yaml_text
 
 

@@ -221,16 +221,13 @@ def test_disconnect_mid_upload_is_not_a_server_error(client: TestClient, name: s
     assert client.get("/readyz").json()["busy"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="service/inputs.py parses the YAML part with yaml.safe_load on the "
-                   "event loop whatever its size (PyYAML: about 7 s per MB, /healthz blocked meanwhile); "
-                   "a map YAML is a few hundred bytes, so cap the part (e.g. 64 KiB, 413) before parsing")
 def test_oversized_yaml_part_refused_without_parsing(client: TestClient) -> None:
     yaml_text = b"image: map.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnotes: [" + b"1, " * 100_000 + b"1]\n"
     case = Case("yaml_300kb", "a 300 KB map YAML", 413, None,
                 parts={"yaml": ("map.yaml", yaml_text, "application/yaml"),
                        "image": ("map.pgm", by_name("pgm_ok").read_body(), "image/x-portable-graymap")})
     answer = send(client, case)
-    assert answer.status in (413, 422)
+    assert answer.status == 413 and "map YAML part" in answer.body.decode()
     assert answer.seconds < 0.5
 
 

@@ -32,12 +32,10 @@ def test_load_faults_and_time_limit(report: dict[str, Any]) -> None:
     assert quiet["slow_upload"]["status"] == 200 and quiet["slow_upload"]["max_busy_while_uploading"] == 0
     assert report["time_limit"]["status"] == 503 and report["time_limit"]["next_requests"] == [200, 200]
     assert report["server_log"]["error_lines"] == 0, report["server_log"]
-    assert [f for f in report["failed"] if "YAML part" not in f] == []  # that one: test_verdict_passes
+    assert report["failed"] == []
 
 
 @pytest.mark.e2e
-@pytest.mark.xfail(strict=True, reason="service/inputs.py parses the map YAML part on the event loop, with "
-                   "no size cap below REGIONMAP_MAX_BODY_BYTES: 0.3 MB of YAML stalls /healthz for seconds")
 def test_verdict_passes(report: dict[str, Any]) -> None:
     assert report["failed"] == []
 

@@ -81,6 +81,7 @@ _ROOM_PGM = pgm(_ROOM)
 _YAML_OK = "image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n" \
            "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n"
 _DEEP = 100_000  # nesting depth beyond any recursive parser's stack
+_YAML_DEEP = 60_000  # as deep, yet under the service's 64 KiB cap on the map YAML part
 
 
 def _room_cells() -> np.ndarray:
@@ -269,7 +270,7 @@ CASES: tuple[Case, ...] = (
     yaml("yaml_python_tag", "a !!python/object tag (safe_load must refuse it)",
          "image: !!python/object/apply:os.system ['true']\nresolution: 0.05\norigin: [0, 0, 0]\n", 422, BAD,
          "YAML"),
-    yaml("yaml_deep", "a flow sequence nested 100000 deep", "image: map.pgm\norigin: " + "[" * _DEEP, 422,
+    yaml("yaml_deep", "a flow sequence nested 60000 deep", "image: map.pgm\norigin: " + "[" * _YAML_DEEP, 422,
          BAD, "YAML"),
     yaml("yaml_alias_bomb", "billion-laughs aliases",
          "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
