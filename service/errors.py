@@ -109,6 +109,14 @@ ERRORS: tuple[tuple[type[BaseException], int, str], ...] = (
 _HTTP_TYPES = {400: "bad_request", 401: "unauthorized", 404: "not_found", 405: "method_not_allowed",
                406: "not_acceptable", 413: "body_too_large", 415: "unsupported_media_type"}
 _RETRY_AFTER_S = "5"
+# FastAPI answers a JSON body it cannot decode with this 400; it is a malformed request like any
+# other, so it gets the 422 the routes document, with a detail that says what is accepted
+_FASTAPI_BAD_BODY = "There was an error parsing the body"
+
+
+def _bad_body(exc: BaseException) -> bool:
+    return (isinstance(exc, StarletteHTTPException) and exc.status_code == 400
+            and exc.detail == _FASTAPI_BAD_BODY)
 
 
 def error_status(exc: BaseException) -> tuple[int, str]:
@@ -116,6 +124,8 @@ def error_status(exc: BaseException) -> tuple[int, str]:
     for cls, status, kind in ERRORS:
         if isinstance(exc, cls):
             return status, kind
+    if _bad_body(exc):
+        return 422, "invalid_body"
     if isinstance(exc, StarletteHTTPException):
         return exc.status_code, _HTTP_TYPES.get(exc.status_code, "http_error")
     return 500, "internal_error"
@@ -128,6 +138,9 @@ def _detail(exc: BaseException) -> str:
             where = ".".join(str(p) for p in e.get("loc", ()))
             parts.append(f"{where}: {e.get('msg', 'invalid')}")
         return "; ".join(parts) or "invalid request"
+    if _bad_body(exc):
+        return ("the request body is not valid JSON; send a JSON object with the fields the route "
+                "documents (/docs)")
     if isinstance(exc, StarletteHTTPException):
         return str(exc.detail)
     return str(exc) or type(exc).__name__

@@ -37,8 +37,6 @@ schemathesis.serializer.alias("image/x-portable-graymap", "application/octet-str
 
 _ALLOW = ("OPTIONS answers 405 with only one method in Allow: Starlette matches one APIRoute per method, "
           "and RFC 9110 wants every method of the resource in Allow (service/app.py or service/maps_api.py)")
-_BAD_JSON = ("a body that is not JSON gets FastAPI's 400 'There was an error parsing the body', which is not "
-             "documented (service/maps_api.py responses=, or map it to 422 in service/errors.py)")
 
 # Operations that fail now, and why (the first failures Hypothesis stopped at; there may be more).
 # Not strict: Schemathesis' pytest plugin crashes on a strict XPASS; an entry that passes
@@ -46,8 +44,6 @@ _BAD_JSON = ("a body that is not JSON gets FastAPI's 400 'There was an error par
 KNOWN: dict[str, str] = {
     "POST /v1/maps": _ALLOW,
     "GET /v1/maps/{map_id}": _ALLOW,
-    "POST /v1/maps/{map_id}/segmentation": _BAD_JSON,
-    "POST /v1/maps/{map_id}/regions/split": _BAD_JSON,
 }
 
 

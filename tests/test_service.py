@@ -526,3 +526,14 @@ def test_arbitrary_input_never_gives_a_server_error(
     assert r.status_code < 500, r.text
     if r.status_code != 200:
         assert set(r.json()) == {"type", "detail"}
+
+
+def test_fastapi_body_parse_error_becomes_a_documented_422() -> None:
+    # FastAPI's own 400 for a body it cannot parse is a malformed request: 422 like the rest
+    from starlette.exceptions import HTTPException
+
+    r = error_response(HTTPException(400, "There was an error parsing the body"))
+    body = json.loads(bytes(r.body))
+    assert r.status_code == 422 and body["type"] == "invalid_body" and "not valid JSON" in body["detail"]
+    other = error_response(HTTPException(400, "something else"))
+    assert other.status_code == 400
