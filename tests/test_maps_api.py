@@ -505,4 +505,3 @@ def test_page_is_served(client: TestClient) -> None:
     for asset in ("/static/app.js", "/static/style.css"):
         assert client.get(asset).status_code == 200
     assert "http" not in "".join(ln for ln in r.text.splitlines() if "src=" in ln or "href=" in ln)  # no CDN
-
