@@ -41,7 +41,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        pool = state.pool = WorkerPool(settings.workers)
+        pool = state.pool = WorkerPool(settings.workers, memory_mb=settings.worker_memory_mb)
         try:
             yield
         finally:

@@ -38,6 +38,7 @@ __all__ = [
     "UnsupportedMediaTypeError",
     "BodyTooLargeError",
     "ComputeTimeoutError",
+    "ComputeMemoryError",
     "WorkerCrashedError",
     "UnauthorizedError",
     "ForbiddenError",
@@ -65,6 +66,10 @@ class BodyTooLargeError(ServiceError, ValueError):
 
 class ComputeTimeoutError(ServiceError, TimeoutError):
     """No worker was free, or the worker did not finish, within ``REGIONMAP_REQUEST_TIMEOUT_S``."""
+
+
+class ComputeMemoryError(ServiceError, MemoryError):
+    """The map needs more memory than ``REGIONMAP_WORKER_MEMORY_MB`` allows a worker."""
 
 
 class WorkerCrashedError(ServiceError, RuntimeError):
@@ -95,6 +100,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str], ...] = (
     (BodyTooLargeError, 413, "body_too_large"),
     (ComputeTimeoutError, 503, "timeout"),
     (WorkerCrashedError, 503, "worker_crashed"),
+    (ComputeMemoryError, 413, "memory_limit"),
     (UnauthorizedError, 401, "unauthorized"),
     (ForbiddenError, 403, "forbidden"),
     (PreconditionRequiredError, 428, "precondition_required"),

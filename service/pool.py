@@ -15,12 +15,13 @@ from __future__ import annotations
 import asyncio
 import logging
 import multiprocessing
+import resource
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, TypeVar
 
-from .errors import ComputeTimeoutError, WorkerCrashedError
+from .errors import ComputeMemoryError, ComputeTimeoutError, WorkerCrashedError
 from .jobs import warm_up
 
 __all__ = ["WorkerPool"]
@@ -29,12 +30,19 @@ log = logging.getLogger("regionmap.service")
 T = TypeVar("T")
 
 
+def _limit_memory(limit_bytes: int) -> None:
+    """Worker initializer: cap the address space, so a huge map raises MemoryError in its worker."""
+    if limit_bytes > 0:
+        resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+
+
 class _Slot:
     """One worker process (a single-process executor) and whether it has started."""
 
-    def __init__(self, index: int, context: Any) -> None:
+    def __init__(self, index: int, context: Any, memory_bytes: int = 0) -> None:
         self.index = index
-        self.executor = ProcessPoolExecutor(max_workers=1, mp_context=context)
+        self.executor = ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_limit_memory,
+                                            initargs=(memory_bytes,))
         self.warm: Future[bool] = self.executor.submit(warm_up)
 
     def kill(self) -> None:
@@ -55,12 +63,13 @@ class WorkerPool:
     Create it inside the running event loop (the app's lifespan) and :meth:`close` it there.
     """
 
-    def __init__(self, size: int, *, start_method: str = "spawn") -> None:
+    def __init__(self, size: int, *, start_method: str = "spawn", memory_mb: int = 0) -> None:
         if size < 1:
             raise ValueError(f"a worker pool needs at least one worker, got {size}")
         self.size = size
         self._context = multiprocessing.get_context(start_method)
-        self._slots = [_Slot(i, self._context) for i in range(size)]
+        self._memory_bytes = memory_mb * 2**20
+        self._slots = [_Slot(i, self._context, self._memory_bytes) for i in range(size)]
         self._free: asyncio.Queue[_Slot] = asyncio.Queue()
         for slot in self._slots:
             self._free.put_nowait(slot)
@@ -111,6 +120,12 @@ class WorkerPool:
                 f"the map took longer than the time limit of {timeout_s:g} s; try a larger min_cell_m "
                 "(coarser quadtree) or a smaller map"
             ) from err
+        except MemoryError as err:
+            raise ComputeMemoryError(
+                "segmenting this map needs more memory than a worker may use "
+                f"({self._memory_bytes // 2**20} MiB, REGIONMAP_WORKER_MEMORY_MB); send a smaller map or "
+                "use a larger min_cell_m"
+            ) from err
         except BrokenProcessPool as err:
             raise WorkerCrashedError(
                 "the worker process died while segmenting this map (out of memory?); retry, or send a "
@@ -131,7 +146,7 @@ class WorkerPool:
         if not healthy:
             log.warning("replacing worker %d (timed out or died)", slot.index)
             slot.kill()
-            slot = _Slot(slot.index, self._context)
+            slot = _Slot(slot.index, self._context, self._memory_bytes)
             self._slots[slot.index] = slot
         self._free.put_nowait(slot)
 

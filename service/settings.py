@@ -41,6 +41,9 @@ class Settings:
         Longest a request may wait for and use a worker; then 503 and the worker is killed.
     workers : int
         Worker processes for segmentation (each handles one map at a time).
+    worker_memory_mb : int
+        Address-space limit of each worker process (RLIMIT_AS), so that one map cannot
+        take the machine's memory; a map that needs more gets 413. 0 = no limit.
     database_url : str or None
         SQLAlchemy URL, reserved for stored results; validated, not used yet.
     api_token : str or None
@@ -54,6 +57,7 @@ class Settings:
     max_leaves: int = 2_000_000
     request_timeout_s: float = 60.0
     workers: int = 2
+    worker_memory_mb: int = 8192
     database_url: str | None = None
     api_token: str | None = field(default=None, repr=False)
 
@@ -63,6 +67,8 @@ class Settings:
         _check_int("max_pixels", self.max_pixels, 1, 2**40)
         _check_int("max_leaves", self.max_leaves, 1, 2**40)
         _check_int("workers", self.workers, 1, 256)
+        if self.worker_memory_mb != 0:
+            _check_int("worker_memory_mb", self.worker_memory_mb, 1024, 2**30)
         t = self.request_timeout_s
         if isinstance(t, bool) or not isinstance(t, int | float) or not (math.isfinite(t) and 0 < t <= 86400):
             raise SettingsError(
@@ -103,6 +109,7 @@ class Settings:
             "max_leaves": self.max_leaves,
             "request_timeout_s": self.request_timeout_s,
             "workers": self.workers,
+            "worker_memory_mb": self.worker_memory_mb,
         }
 
 

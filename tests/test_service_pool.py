@@ -12,14 +12,14 @@ from typing import Any
 import pytest
 
 from segmentation.errors import MapFormatError
-from service.errors import ComputeTimeoutError, WorkerCrashedError
+from service.errors import ComputeMemoryError, ComputeTimeoutError, WorkerCrashedError
 from service.jobs import MapSource, load_grid
 from service.pool import WorkerPool
 
 
-def with_pool(size: int, body: Callable[[WorkerPool], Awaitable[Any]]) -> Any:
+def with_pool(size: int, body: Callable[[WorkerPool], Awaitable[Any]], **kwargs: Any) -> Any:
     async def main() -> Any:
-        pool = WorkerPool(size)
+        pool = WorkerPool(size, **kwargs)
         try:
             return await body(pool)
         finally:
@@ -95,3 +95,13 @@ def test_workers_run_side_by_side() -> None:
 def test_size_must_be_positive() -> None:
     with pytest.raises(ValueError, match="at least one"):
         WorkerPool(0)
+
+
+def test_memory_limit_refuses_a_job_and_the_pool_goes_on() -> None:
+    async def body(pool: WorkerPool) -> int:
+        assert await pool.run(len, "ok", timeout_s=60) == 2  # the worker starts fine under the cap
+        with pytest.raises(ComputeMemoryError, match="REGIONMAP_WORKER_MEMORY_MB"):
+            await pool.run(bytearray, 4 * 2**30, timeout_s=60)  # 4 GiB under a 2 GiB cap
+        return await pool.run(len, "again", timeout_s=60)
+
+    assert with_pool(1, body, memory_mb=2048) == 5
