@@ -133,8 +133,9 @@ async def _read_form(request: Request, settings: Settings) -> tuple[bytes, bytes
         yaml_text = await _part(form["yaml"]) if "yaml" in form else None
     if yaml_text is not None and len(yaml_text) > MAX_YAML_BYTES:
         raise MapTooLargeError(
-            f"the map YAML part is {len(yaml_text)} bytes, more than the {MAX_YAML_BYTES} accepted; a map_server "
-            "YAML holds only image, resolution, origin, negate, occupied_thresh, free_thresh and mode"
+            f"the map YAML part is {len(yaml_text)} bytes, more than the {MAX_YAML_BYTES} accepted; a "
+            "map_server YAML holds only image, resolution, origin, negate, occupied_thresh, free_thresh "
+            "and mode"
         )
     return image, yaml_text
 
