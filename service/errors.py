@@ -37,6 +37,7 @@ __all__ = [
     "ServiceError",
     "UnsupportedMediaTypeError",
     "BodyTooLargeError",
+    "BodyTimeoutError",
     "ComputeTimeoutError",
     "ComputeMemoryError",
     "WorkerCrashedError",
@@ -62,6 +63,10 @@ class UnsupportedMediaTypeError(ServiceError, ValueError):
 
 class BodyTooLargeError(ServiceError, ValueError):
     """The request body is longer than ``REGIONMAP_MAX_BODY_BYTES``."""
+
+
+class BodyTimeoutError(ServiceError, TimeoutError):
+    """The request body did not arrive within ``REGIONMAP_BODY_TIMEOUT_S``."""
 
 
 class ComputeTimeoutError(ServiceError, TimeoutError):
@@ -101,6 +106,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str], ...] = (
     (ComputeTimeoutError, 503, "timeout"),
     (WorkerCrashedError, 503, "worker_crashed"),
     (ComputeMemoryError, 413, "memory_limit"),
+    (BodyTimeoutError, 408, "body_timeout"),
     (UnauthorizedError, 401, "unauthorized"),
     (ForbiddenError, 403, "forbidden"),
     (PreconditionRequiredError, 428, "precondition_required"),

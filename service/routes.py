@@ -62,7 +62,8 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
     for status, text in (
         (401, "API token missing (only when the server has one)"),
         (403, "API token wrong"),
-        (413, "body, map (pixels) or quadtree (leaves) larger than the server's limits"),
+        (408, "the request body did not arrive within the body time limit"),
+        (413, "body, map (pixels), quadtree (leaves) or worker memory larger than the server's limits"),
         (415, "unsupported Content-Type; the detail lists the accepted ones"),
         (422, "malformed map, unknown method or parameter, or a value out of its range"),
         (503, "time limit passed or worker died; retry later"),

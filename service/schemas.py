@@ -42,7 +42,9 @@ class LimitsPublic(BaseModel):
     max_pixels: int = Field(description="largest map, cells (413 above)")
     max_leaves: int = Field(description="largest quadtree, free leaves (413 above)")
     request_timeout_s: float = Field(description="time limit per request, seconds (503 after)")
+    body_timeout_s: float = Field(description="time limit for the whole body to arrive, seconds (408 after)")
     workers: int = Field(description="worker processes; each segments one map at a time")
+    worker_memory_mb: int = Field(description="address-space cap of each worker, MiB, 0 = none (413 above)")
 
 
 class MethodsPublic(BaseModel):

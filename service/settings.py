@@ -39,6 +39,8 @@ class Settings:
         Largest quadtree (free leaves) a map may decompose into (CPU and memory bound).
     request_timeout_s : float
         Longest a request may wait for and use a worker; then 503 and the worker is killed.
+    body_timeout_s : float
+        Longest the request body may take to arrive; then 408 (a trickling client).
     workers : int
         Worker processes for segmentation (each handles one map at a time).
     worker_memory_mb : int
@@ -56,6 +58,7 @@ class Settings:
     max_pixels: int = 40_000_000
     max_leaves: int = 2_000_000
     request_timeout_s: float = 60.0
+    body_timeout_s: float = 120.0
     workers: int = 2
     worker_memory_mb: int = 8192
     database_url: str | None = None
@@ -69,11 +72,8 @@ class Settings:
         _check_int("workers", self.workers, 1, 256)
         if self.worker_memory_mb != 0:
             _check_int("worker_memory_mb", self.worker_memory_mb, 1024, 2**30)
-        t = self.request_timeout_s
-        if isinstance(t, bool) or not isinstance(t, int | float) or not (math.isfinite(t) and 0 < t <= 86400):
-            raise SettingsError(
-                f"{PREFIX}REQUEST_TIMEOUT_S must be a number of seconds in (0, 86400], got {t!r}"
-            )
+        _check_seconds("request_timeout_s", self.request_timeout_s)
+        _check_seconds("body_timeout_s", self.body_timeout_s)
         if not isinstance(self.host, str) or not self.host.strip():
             raise SettingsError(f"{PREFIX}HOST must be a host name or address, got {self.host!r}")
         if self.database_url is not None:
@@ -108,6 +108,7 @@ class Settings:
             "max_pixels": self.max_pixels,
             "max_leaves": self.max_leaves,
             "request_timeout_s": self.request_timeout_s,
+            "body_timeout_s": self.body_timeout_s,
             "workers": self.workers,
             "worker_memory_mb": self.worker_memory_mb,
         }
@@ -128,6 +129,15 @@ def _parse(name: str, annotation: Any, text: str) -> Any:
         except ValueError as err:
             raise SettingsError(f"{var} must be a number, got {text!r}") from err
     return text
+
+
+def _check_seconds(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+        math.isfinite(value) and 0 < value <= 86400
+    ):
+        raise SettingsError(
+            f"{PREFIX}{name.upper()} must be a number of seconds in (0, 86400], got {value!r}"
+        )
 
 
 def _check_int(name: str, value: Any, low: int, high: int) -> None:

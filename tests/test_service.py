@@ -537,3 +537,46 @@ def test_fastapi_body_parse_error_becomes_a_documented_422() -> None:
     assert r.status_code == 422 and body["type"] == "invalid_body" and "not valid JSON" in body["detail"]
     other = error_response(HTTPException(400, "something else"))
     assert other.status_code == 400
+
+
+
+
+def _drive(app: Any, chunks: list[tuple[bytes, bool]], pause_s: float) -> tuple[int, bytes]:
+    """Run one request through an ASGI app: ``chunks`` of body, then silence for ``pause_s``."""
+    import asyncio
+
+    sent: list[dict[str, Any]] = []
+    queue = list(chunks)
+
+    async def receive() -> dict[str, Any]:
+        if queue:
+            body, more = queue.pop(0)
+            return {"type": "http.request", "body": body, "more_body": more}
+        await asyncio.sleep(pause_s)
+        return {"type": "http.disconnect"}
+
+    async def send(message: dict[str, Any]) -> None:
+        sent.append(message)
+
+    scope = {"type": "http", "method": "POST", "path": "/", "headers": []}
+    asyncio.run(app(scope, receive, send))
+    status = next(m["status"] for m in sent if m["type"] == "http.response.start")
+    return status, b"".join(m.get("body", b"") for m in sent if m["type"] == "http.response.body")
+
+
+def test_a_trickling_body_gets_408_and_a_complete_one_passes() -> None:
+    from service.middleware import BodyLimitMiddleware
+
+    async def echo(scope: Any, receive: Any, send: Any) -> None:  # reads the whole body, answers 200
+        more = True
+        while more:
+            more = (await receive()).get("more_body", False)
+        await send({"type": "http.response.start", "status": 200, "headers": []})
+        await send({"type": "http.response.body", "body": b"ok"})
+
+    app = BodyLimitMiddleware(echo, max_bytes=1 << 20, timeout_s=0.3)
+    status, body = _drive(app, [(b"\x89PNG", True)], pause_s=5.0)  # the rest never comes
+    answer = json.loads(body)
+    assert status == 408 and answer["type"] == "body_timeout"
+    assert "REGIONMAP_BODY_TIMEOUT_S" in answer["detail"]
+    assert _drive(app, [(b"a", True), (b"b", False)], pause_s=5.0) == (200, b"ok")
