@@ -16,10 +16,12 @@ import asyncio
 import logging
 import multiprocessing
 import resource
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, TypeVar
+
+from starlette.requests import ClientDisconnect
 
 from .errors import ComputeMemoryError, ComputeTimeoutError, WorkerCrashedError
 from .jobs import warm_up
@@ -27,6 +29,7 @@ from .jobs import warm_up
 __all__ = ["WorkerPool"]
 
 log = logging.getLogger("regionmap.service")
+_POLL_S = 0.25  # how often a working request checks that its client is still there
 T = TypeVar("T")
 
 
@@ -86,10 +89,16 @@ class WorkerPool:
         """Workers handling a request now."""
         return len(self._busy)
 
-    async def run(self, fn: Callable[..., T], *args: Any, timeout_s: float) -> T:
+    async def run(
+        self, fn: Callable[..., T], *args: Any, timeout_s: float,
+        gone: Callable[[], Awaitable[bool]] | None = None,
+    ) -> T:
         """``fn(*args)`` in a worker process, within ``timeout_s`` seconds of waiting and working.
 
-        Exceptions raised by ``fn`` are raised here (they are pickled across).
+        Exceptions raised by ``fn`` are raised here (they are pickled across). ``gone``,
+        if given, is polled while the worker works (``Request.is_disconnected``): when
+        the client has left, its worker is killed and replaced at once instead of
+        finishing a job nobody will read.
 
         Raises
         ------
@@ -98,6 +107,8 @@ class WorkerPool:
             that did not finish is killed and replaced.
         WorkerCrashedError
             The worker process died (it is replaced).
+        ClientDisconnect
+            ``gone()`` said the client left.
         """
         loop = asyncio.get_running_loop()
         deadline = loop.time() + timeout_s
@@ -112,7 +123,7 @@ class WorkerPool:
         self._busy.add(slot.index)
         try:
             future = slot.executor.submit(fn, *args)
-            result = await asyncio.wait_for(asyncio.wrap_future(future), max(deadline - loop.time(), 0.0))
+            result = await self._wait(asyncio.wrap_future(future), deadline, gone)
             finished = True
             return result
         except TimeoutError as err:
@@ -140,11 +151,30 @@ class WorkerPool:
             self._busy.discard(slot.index)
             self._release(slot, healthy=finished)
 
+    @staticmethod
+    async def _wait(
+        work: asyncio.Future[T], deadline: float, gone: Callable[[], Awaitable[bool]] | None
+    ) -> T:
+        """The result of ``work``; TimeoutError at ``deadline``; ClientDisconnect when ``gone()``."""
+        loop = asyncio.get_running_loop()
+        if gone is None:
+            return await asyncio.wait_for(work, max(deadline - loop.time(), 0.0))
+        while True:
+            done, _ = await asyncio.wait({work}, timeout=min(_POLL_S, max(deadline - loop.time(), 0.0)))
+            if done:
+                return work.result()
+            if loop.time() >= deadline:
+                work.cancel()
+                raise TimeoutError
+            if await gone():
+                work.cancel()
+                raise ClientDisconnect()
+
     def _release(self, slot: _Slot, *, healthy: bool) -> None:
         if self._closed:
             return
         if not healthy:
-            log.warning("replacing worker %d (timed out or died)", slot.index)
+            log.warning("replacing worker %d (timed out, died, or its client left)", slot.index)
             slot.kill()
             slot = _Slot(slot.index, self._context, self._memory_bytes)
             self._slots[slot.index] = slot

@@ -105,3 +105,27 @@ def test_memory_limit_refuses_a_job_and_the_pool_goes_on() -> None:
         return await pool.run(len, "again", timeout_s=60)
 
     assert with_pool(1, body, memory_mb=2048) == 5
+
+
+def test_a_gone_client_frees_its_worker_at_once() -> None:
+    from starlette.requests import ClientDisconnect
+
+    async def body(pool: WorkerPool) -> tuple[int, int, float]:
+        first = await pool.run(os.getpid, timeout_s=60)
+        calls = 0
+
+        async def gone() -> bool:
+            nonlocal calls
+            calls += 1
+            return calls >= 2  # the client leaves while the job runs
+
+        t0 = time.monotonic()
+        with pytest.raises(ClientDisconnect):
+            await pool.run(time.sleep, 30, timeout_s=60, gone=gone)
+        waited = time.monotonic() - t0
+        assert pool.busy == 0
+        return first, await pool.run(os.getpid, timeout_s=60), waited
+
+    first, second, waited = with_pool(1, body)
+    assert first != second, "the abandoned worker must be replaced"
+    assert waited < 5
