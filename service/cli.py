@@ -137,14 +137,22 @@ def sample_files(name: str = SAMPLE_MAP) -> tuple[Path, Path]:
     return yaml_path, image_path
 
 
+SAMPLE_NAME = "floorplan (bundled sample)"
+
+
+def _base_url(host: str, port: int) -> str:
+    shown = "127.0.0.1" if host in ("0.0.0.0", "::", "") else host
+    return f"http://{shown}:{port}"
+
+
 def sample_instructions(host: str, port: int) -> str:
     """What ``serve --sample`` prints: where to look, and a curl command posting the sample map."""
-    shown = "127.0.0.1" if host in ("0.0.0.0", "::", "") else host
-    base = f"http://{shown}:{port}"
+    base = _base_url(host, port)
     yaml_path, image_path = sample_files()
     form = f"-F yaml=@{yaml_path} -F image=@{image_path}"
     return "\n".join([
         f"regionmap is starting on {base}",
+        f"  labelling page (the sample map is stored there as '{SAMPLE_NAME}'): {base}/",
         f"  API docs (try it in the browser): {base}/docs",
         f"  methods, parameters, limits:      {base}/v1/methods",
         "  segment the bundled sample floor plan (GeoJSON):",
@@ -153,6 +161,56 @@ def sample_instructions(host: str, port: int) -> str:
         f"    curl {form} -o regions.png {base}/v1/render",
         "Stop with Ctrl+C.",
     ])
+
+
+def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120.0) -> str:
+    """Wait for the server at ``base``, then store the bundled floor plan unless a map of that name exists.
+
+    Returns a line for the operator saying what happened (it never raises: the server
+    keeps running whatever this helper meets).
+    """
+    import json
+    import time
+    import urllib.error
+    import urllib.parse
+    import urllib.request
+    import uuid
+
+    headers = {"Authorization": f"Bearer {token}"} if token else {}
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            with urllib.request.urlopen(f"{base}/readyz", timeout=2) as r:
+                if json.load(r).get("status") == "ready":
+                    break
+        except (OSError, ValueError):
+            pass
+        if time.monotonic() > deadline:
+            return f"the server did not become ready in {wait_s:g} s; the sample map was not stored"
+        time.sleep(0.3)
+    try:
+        with urllib.request.urlopen(f"{base}/v1/maps?limit=100", timeout=10) as r:
+            for m in json.load(r).get("maps", []):
+                if m.get("name") == SAMPLE_NAME:
+                    return f"the sample map is stored as map {m['id']}: open {base}/"
+        yaml_path, image_path = sample_files()
+        boundary = uuid.uuid4().hex
+        body = b""
+        for part, path, ctype in (("yaml", yaml_path, "application/yaml"),
+                                  ("image", image_path, "image/x-portable-graymap")):
+            head = (f"--{boundary}\r\nContent-Disposition: form-data; name=\"{part}\"; "
+                    f"filename=\"{path.name}\"\r\nContent-Type: {ctype}\r\n\r\n")
+            body += head.encode() + path.read_bytes() + b"\r\n"
+        body += f"--{boundary}--\r\n".encode()
+        request = urllib.request.Request(
+            f"{base}/v1/maps?name={urllib.parse.quote(SAMPLE_NAME)}", data=body, method="POST",
+            headers={"Content-Type": f"multipart/form-data; boundary={boundary}", **headers})
+        with urllib.request.urlopen(request, timeout=60) as r:
+            stored = json.load(r)
+        regions = stored.get("n_regions", "?")
+        return f"stored the sample map as map {stored['id']} ({regions} regions): open {base}/"
+    except (OSError, ValueError, KeyError) as err:
+        return f"could not store the sample map ({err}); post it with the curl command above"
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
@@ -169,7 +227,16 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except SettingsError as err:
         raise CliError(str(err)) from err
     if args.sample:
+        import threading
+
         print(sample_instructions(settings.host, settings.port), file=sys.stderr, flush=True)
+        base = _base_url(settings.host, settings.port)
+
+        def announce() -> None:
+            line = store_sample_when_ready(base, settings.api_token)
+            print(f"regionmap: {line}", file=sys.stderr, flush=True)
+
+        threading.Thread(target=announce, name="store-sample", daemon=True).start()
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level)
     return 0
 

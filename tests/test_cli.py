@@ -123,6 +123,18 @@ def test_serve_sample_prints_where_to_look(tmp_path: Path) -> None:
                     if line.strip().startswith("curl") and "/v1/segment" in line)
         yaml_path = curl.split("yaml=@")[1].split()[0]
         assert Path(yaml_path).is_file() and yaml_path.endswith("floorplan.yaml")
+        assert "labelling page" in text and f"http://127.0.0.1:{port}/" in text
+        # the sample map is stored for the labelling page once the server is ready
+        while not any("stored the sample map" in line or "could not" in line for line in lines):
+            assert time.monotonic() < deadline + 60, lines
+            lines.append(proc.stderr.readline())
+        assert any(f"stored the sample map as map 1 (9 regions): open http://127.0.0.1:{port}/" in line
+                   for line in lines), lines
+        import json
+        import urllib.request
+
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/v1/maps") as r:
+            assert [m["name"] for m in json.load(r)["maps"]] == ["floorplan (bundled sample)"]
     finally:
         proc.send_signal(signal.SIGINT)
         try:
