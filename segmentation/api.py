@@ -158,8 +158,11 @@ def _label_clearance(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tr
     peak = clearance.peaks(g.qt, cmap)
     if p["mi_weight"] > 0:
         w = w + p["mi_weight"] * mi.mutual_information(g.adj, g.i, g.j)
+    # among links of about the same clearance, the tree prefers the one towards the roomier cell, so
+    # the thin cells along a wall join the room they face, not a chain along the wall to a door
+    rank = w + p["peak_weight"] * np.maximum(peak[g.i], peak[g.j])
     t1 = time.perf_counter()
-    forest = chowliu.spanning_forest(g.i, g.j, w, len(g.qt.leaves))
+    forest = chowliu.spanning_forest(g.i, g.j, w, len(g.qt.leaves), rank_by=rank)
     tree = Tree(forest.edges, forest.weights, forest.n_nodes, node_weights=peak)
     t2 = time.perf_counter()
     labels = _cut_clearance(tree, p)
@@ -274,6 +277,16 @@ _CLEARANCE = (
         0.0,
         "weight of the MI (bits) added to the clearance (m) of each link",
         "m/bit",
+        0.0,
+        10.0,
+    ),
+    Param(
+        "peak_weight",
+        float,
+        0.02,
+        "the Chow-Liu tree ranks each link by its clearance plus this times the larger peak clearance "
+        "of its two cells (the cut still compares clearances alone)",
+        "m/m",
         0.0,
         10.0,
     ),

@@ -25,12 +25,21 @@ __all__ = ["CUT_EPS", "spanning_forest", "cut", "recut_region", "canonical_label
 CUT_EPS = 1e-9
 
 
-def spanning_forest(i: NDArray[np.int64], j: NDArray[np.int64], w: NDArray[np.float64], n: int) -> Tree:
+def spanning_forest(
+    i: NDArray[np.int64],
+    j: NDArray[np.int64],
+    w: NDArray[np.float64],
+    n: int,
+    *,
+    rank_by: NDArray[np.float64] | None = None,
+) -> Tree:
     """Maximum-weight spanning forest (the Chow-Liu tree of every component).
 
     Ties are broken deterministically: edges are ranked by (weight descending, i, j)
     and scipy's minimum spanning tree runs on the distinct ranks, so the forest is
-    the one Kruskal's algorithm builds in that order.
+    the one Kruskal's algorithm builds in that order. With ``rank_by`` the forest is
+    the maximum one for those values instead, while the tree keeps ``w`` as its
+    weights (the values a cut compares), sorted from the largest, ties in rank order.
 
     Examples
     --------
@@ -43,13 +52,16 @@ def spanning_forest(i: NDArray[np.int64], j: NDArray[np.int64], w: NDArray[np.fl
     w = np.asarray(w, np.float64)
     if not np.all(np.isfinite(w)):
         raise ParameterError("link weights must be finite")
-    order = np.lexsort((j, i, -w))
+    key = w if rank_by is None else np.asarray(rank_by, np.float64)
+    order = np.lexsort((j, i, -key))
     rank = np.empty(len(w), dtype=np.float64)
     rank[order] = np.arange(1, len(w) + 1, dtype=np.float64)
     g = sp.coo_array((rank, (i, j)), shape=(n, n)).tocsr()
     mst = minimum_spanning_tree(g).tocoo()
     chosen = mst.data.astype(np.int64) - 1  # rank - 1 indexes `order`
     idx = np.sort(chosen)
+    if rank_by is not None:  # by weight for the cut, the rank breaking ties
+        idx = idx[np.argsort(-w[order[idx]], kind="stable")]
     edges = order[idx]
     a, b = i[edges], j[edges]
     lo, hi = np.minimum(a, b), np.maximum(a, b)

@@ -64,3 +64,15 @@ def test_small_regions_merge_into_longest_boundary_and_islands_drop():
     assert out.tolist() == [0, 0, 1, -1]
     keep = merge_small_regions(labels, area, adj, 4.0, min_island=0.0)
     assert keep.tolist() == [0, 0, 1, 2]
+
+
+def test_rank_by_picks_the_tree_and_keeps_the_cut_weights():
+    # a triangle of equal weights: the ranking decides which two edges form the tree
+    i, j, w = np.array([0, 0, 1]), np.array([1, 2, 2]), np.array([1.0, 1.0, 1.0])
+    plain = spanning_forest(i, j, w, 3)
+    assert plain.edges.tolist() == [[0, 1], [0, 2]]  # ties by index
+    ranked = spanning_forest(i, j, w, 3, rank_by=np.array([1.0, 1.2, 1.1]))
+    assert ranked.edges.tolist() == [[0, 2], [1, 2]] and ranked.weights.tolist() == [1.0, 1.0]
+    # the weights stay sorted for the cut even when the ranking disagrees with them
+    t = spanning_forest(i, j, np.array([3.0, 1.0, 2.0]), 3, rank_by=np.array([0.0, 5.0, 4.0]))
+    assert t.edges.tolist() == [[1, 2], [0, 2]] and t.weights.tolist() == [2.0, 1.0]
