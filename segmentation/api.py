@@ -446,8 +446,10 @@ def resegment(seg: Segmentation, *, threshold: float, region: int | None = None)
         if not isinstance(region, int) or not 0 <= region < seg.n_regions:
             raise ParameterError(f"region {region!r} does not exist; regions are 0..{seg.n_regions - 1}")
         old = seg.leaf_labels
-        inside = old == region
-        labels = chowliu.canonical_labels(np.where(inside, seg.n_regions + labels, old))
+        # the region's cells, and the noise specks (-1), take the new cut; the specks are isolated,
+        # so the noise removal in _finish drops them again
+        recut = (old == region) | (old < 0)
+        labels = chowliu.canonical_labels(np.where(recut, seg.n_regions + labels, old))
         p["min_region_m2"] = 0.0
     g = build_graph(seg.grid, p)
     return _finish(g, m, p, labels, seg.tree)

@@ -167,3 +167,17 @@ def test_sample_maps_doors_cut_rooms_kept(name, min_recall, min_precision):
     s = score(gt, image_rows(seg.label_raster))
     assert s.recall >= min_recall and s.precision >= min_precision, s
     assert abs(s.n_segments - s.n_rooms) <= 1
+
+
+def test_resegment_one_region_keeps_noise_specks_dropped():
+    grid = load_map(SAMPLES / "floorplan.yaml")
+    cells = grid.cells.copy()
+    for c in range(2, 122, 24):  # five 0.8 m x 0.8 m specks outside the building: noise, 3.2 m^2 in all
+        cells[2:18, c : c + 16] = 0
+    noisy = OccupancyGrid(cells, grid.resolution, grid.origin)
+    seg = segment(noisy)
+    assert (seg.leaf_labels == -1).sum() >= 5 and not seg.label_raster[2:18, :122].any()
+    biggest = int(np.argmax(np.bincount(seg.leaf_labels[seg.leaf_labels >= 0])))
+    again = resegment(seg, threshold=0.9, region=biggest)
+    assert not again.label_raster[2:18, :122].any()  # each speck alone is still below min_island_m2
+    assert set(again.leaf_labels[seg.leaf_labels == -1].tolist()) == {-1}

@@ -557,6 +557,7 @@ async function start() {
     const wanted = /^#map=(\d+)$/.exec(location.hash);
     const maps = await loadMapList(wanted ? Number(wanted[1]) : null);
     if (wanted && maps.some((m) => m.id === Number(wanted[1]))) await openMap(Number(wanted[1]));
+    else if (maps.length === 1) await openMap(maps[0].id); // e.g. the sample of `serve --sample`
     else if (maps.length) say("Pick a stored map above, or upload one.");
     else say("No maps stored yet: upload one.");
   } catch (err) {
