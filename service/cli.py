@@ -66,23 +66,21 @@ def _add_param_options(parser: argparse.ArgumentParser) -> None:
         kind = variants[0][0].kind
         group.add_argument(_flag(name), dest=name, metavar=kind.__name__.upper(),
                            default=argparse.SUPPRESS, help=_help(describe_variants(variants)))
-    out = parser.add_argument_group("output")
-    for p in OUTPUT_PARAMS:
-        if p.kind is bool:
-            out.add_argument(_flag(p.name), dest=p.name, action="store_const", const="true",
-                             default=argparse.SUPPRESS, help=p.description)
-        else:
-            out.add_argument(_flag(p.name), dest=p.name, default=argparse.SUPPRESS,
-                             help=_help(describe_param(p)))
+    _add_options(parser.add_argument_group("output"), OUTPUT_PARAMS)
     load = parser.add_argument_group("bare images only (a map YAML or OccupancyGrid JSON carries its own)")
-    for p in LOAD_PARAMS:
+    _add_options(load, LOAD_PARAMS)
+
+
+def _add_options(group: Any, params: Sequence[Any]) -> None:
+    """One option per parameter: a flag for a boolean, NAME VALUE otherwise."""
+    for p in params:
         if p.kind is bool:
-            load.add_argument(_flag(p.name), dest=p.name, action="store_const", const="true",
-                              default=argparse.SUPPRESS, help=p.description)
+            group.add_argument(_flag(p.name), dest=p.name, action="store_const", const="true",
+                               default=argparse.SUPPRESS, help=p.description)
         else:
             metavar = "X,Y,YAW" if p.name == "origin" else None
-            load.add_argument(_flag(p.name), dest=p.name, metavar=metavar, default=argparse.SUPPRESS,
-                              help=_help(describe_param(p)))
+            group.add_argument(_flag(p.name), dest=p.name, metavar=metavar, default=argparse.SUPPRESS,
+                               help=_help(describe_param(p)))
 
 
 def _param_texts(args: argparse.Namespace) -> list[tuple[str, str]]:

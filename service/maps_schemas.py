@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from .store import CATEGORIES
+from .store import CATEGORIES, Category
 
 __all__ = [
     "Category",
@@ -24,20 +24,6 @@ __all__ = [
     "CategoriesPublic",
 ]
 
-Category = Literal[
-    "room",
-    "corridor",
-    "doorway",
-    "hall",
-    "kitchen",
-    "office",
-    "storage",
-    "stairs",
-    "elevator",
-    "bathroom",
-    "other",
-]
-assert tuple(Category.__args__) == CATEGORIES  # type: ignore[attr-defined]  # one vocabulary
 
 _NAME_MAX = 200
 _ID_MAX = 2**62

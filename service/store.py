@@ -33,7 +33,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, get_args
 
 import numpy as np
 from sqlalchemy import (
@@ -63,6 +63,7 @@ from .carryover import Region
 __all__ = [
     "DEFAULT_DATABASE_URL",
     "CATEGORIES",
+    "Category",
     "StoreError",
     "MapNotStoredError",
     "RegionNotStoredError",
@@ -76,8 +77,9 @@ __all__ = [
 ]
 
 DEFAULT_DATABASE_URL = "sqlite:///regionmap.db"
-# The vocabulary of region categories (documented in the README and the OpenAPI schema).
-CATEGORIES = (
+# The vocabulary of region categories (documented in the README and the OpenAPI schema): the
+# type that pydantic checks, and the tuple derived from it
+Category = Literal[
     "room",
     "corridor",
     "doorway",
@@ -89,7 +91,8 @@ CATEGORIES = (
     "elevator",
     "bathroom",
     "other",
-)
+]
+CATEGORIES: tuple[str, ...] = get_args(Category)
 _SQLITE_BUSY_MS = 30_000
 _CACHE_SIZE = 8
 
