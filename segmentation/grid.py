@@ -115,27 +115,17 @@ class OccupancyGrid:
         return self._free
 
     def grid_to_map(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Grid coordinates (cells, ``(..., 2)``) to map-frame metres (``(..., 2)``)."""
+        """Grid coordinates (cells, ``(..., 2)``) to map-frame metres (``(..., 2)``), by :meth:`affine`."""
+        a, b, d, e, xoff, yoff = self.affine("map")
         xy = np.asarray(xy, dtype=np.float64)
-        ox, oy, yaw = self.origin
-        c, s = math.cos(yaw), math.sin(yaw)
-        x = xy[..., 0] * self.resolution
-        y = xy[..., 1] * self.resolution
-        return np.stack([ox + c * x - s * y, oy + s * x + c * y], axis=-1)
+        x, y = xy[..., 0], xy[..., 1]
+        return np.stack([a * x + b * y + xoff, d * x + e * y + yoff], axis=-1)
 
     def map_to_grid(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Map-frame metres (``(..., 2)``) to grid coordinates in cells (``(..., 2)``)."""
-        xy = np.asarray(xy, dtype=np.float64)
-        ox, oy, yaw = self.origin
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx = xy[..., 0] - ox
-        dy = xy[..., 1] - oy
-        return np.stack([(c * dx + s * dy), (-s * dx + c * dy)], axis=-1) / self.resolution
-
-    def grid_to_pixel(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Grid coordinates to image pixel coordinates (x right, y down, top-left origin)."""
-        xy = np.asarray(xy, dtype=np.float64)
-        return np.stack([xy[..., 0], self.height - xy[..., 1]], axis=-1)
+        """Map-frame metres (``(..., 2)``) to grid coordinates in cells (inverse of :meth:`grid_to_map`)."""
+        a, b, d, e, xoff, yoff = self.affine("map")
+        inverse = np.linalg.inv(np.array([[a, b], [d, e]]))
+        return (np.asarray(xy, dtype=np.float64) - (xoff, yoff)) @ inverse.T
 
     def affine(self, frame: str = "map") -> tuple[float, float, float, float, float, float]:
         """Coefficients ``(a, b, d, e, xoff, yoff)`` of grid -> frame (shapely.affinity.affine_transform)."""

@@ -171,7 +171,7 @@ def parse_map_yaml(text: str | bytes) -> LoadParameters:
     )
 
 
-_PNM_HEADER = re.compile(rb"\A(P[1-6])(?:\s+|#[^\n]*\n)*")
+_PNM_TOKEN = re.compile(rb"(?:\s+|#[^\n]*(?:\n|\Z))*([0-9]+)")  # whitespace and comments, then a number
 
 
 def _pnm_header(data: bytes) -> tuple[str, int, int, int, int]:
@@ -181,7 +181,7 @@ def _pnm_header(data: bytes) -> tuple[str, int, int, int, int]:
     magic = data[:2].decode("ascii")
     need = 2 if magic in ("P1", "P4") else 3
     while len(tokens) < need:
-        m = re.compile(rb"(?:\s+|#[^\n]*(?:\n|\Z))*([0-9]+)").match(data, pos)
+        m = _PNM_TOKEN.match(data, pos)
         if m is None:
             raise MapFormatError(f"truncated or corrupt {magic} header")
         tokens.append(m.group(1))

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from .errors import ComputeLimitError, ParameterError
 from .result import Leaves
 
-__all__ = ["MIXED_RULES", "Quadtree", "decompose", "finest_side", "depth_for"]
+__all__ = ["MIXED_RULES", "Quadtree", "decompose", "finest_side"]
 
 MIXED_RULES = ("strict", "majority")
 _EMPTY, _FULL, _MIXED = np.int8(0), np.int8(1), np.int8(2)
@@ -80,11 +80,6 @@ def finest_side(resolution: float, min_cell_m: float) -> int:
         raise ParameterError(f"min_cell_m must be a finite number > 0 m, got {min_cell_m!r}")
     cells = min_cell_m / resolution
     return 1 if cells < 2 else 2 ** int(math.floor(math.log2(cells) + 1e-9))
-
-
-def depth_for(shape: tuple[int, int], finest: int) -> int:
-    """Tree depth that gives finest nodes of ``finest`` cells on a grid of ``shape``."""
-    return max(0, _levels_for(shape) - int(math.log2(finest)))
 
 
 def decompose(

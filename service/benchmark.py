@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+import polygons
 from segmentation import OccupancyGrid, segment
 from segmentation.grid import FREE, OCCUPIED, image_rows
 from segmentation.io import decode_image
@@ -116,8 +117,6 @@ def evaluate_map(
     timings = {"load": t_load, **seg.timings}
     recall, precision = rs.recall, rs.precision
     if score_polygons:
-        import polygons
-
         t1 = time.perf_counter()
         fc = polygons.to_feature_collection(seg)
         t2 = time.perf_counter()
@@ -128,8 +127,6 @@ def evaluate_map(
         ps = score(rooms, poly_img)
         recall, precision = ps.recall, ps.precision
     if render_to is not None:
-        import polygons
-
         render_to.mkdir(parents=True, exist_ok=True)
         (render_to / f"{m.name}_{m.variant}.png").write_bytes(polygons.render_png(seg))
     return MapResult(

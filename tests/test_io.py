@@ -192,3 +192,13 @@ def test_file_errors(tmp_path):
         load_map(tmp_path / "m.tiff")
     with pytest.raises(MapTooLargeError, match="exceeds the maximum of 1 pixels"):
         grid_from_image(pgm([[255, 255]]), max_pixels=1)
+
+
+def test_map_frame_round_trip_with_yaw():
+    from segmentation import OccupancyGrid
+
+    g = OccupancyGrid(np.zeros((4, 6), np.int8), 0.5, (1.0, -2.0, np.pi / 2))
+    # cell corner (x=2, y=0) is 1 m along the grid's x axis, which the yaw turns onto map +y
+    assert g.grid_to_map(np.array([2.0, 0.0])).tolist() == pytest.approx([1.0, -1.0])
+    pts = np.array([[0.0, 0.0], [6.0, 4.0], [2.5, 1.25]])
+    assert np.allclose(g.map_to_grid(g.grid_to_map(pts)), pts)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from segmentation import ComputeLimitError, ParameterError
-from segmentation.quadtree import decompose, depth_for, finest_side
+from segmentation.quadtree import decompose, finest_side
 
 
 def leaves(qt):
@@ -88,7 +88,7 @@ def test_depth_and_cell_size():
     assert finest_side(0.05, 0.4) == 8
     assert finest_side(0.05, 0.39) == 4
     assert finest_side(0.1, 0.05) == 1
-    assert depth_for((1000, 700), 8) == 7  # 1024 / 8 = 128 = 2**7
+    assert decompose(np.ones((1000, 700), bool), finest=8).max_depth == 7  # 1024 / 8 = 128 = 2**7
     assert decompose(np.ones((1000, 700), bool), max_depth=7).finest == 8
 
 

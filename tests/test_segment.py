@@ -76,7 +76,7 @@ class TestContract:
         for k in range(len(L)):
             r, c, s = int(L.row[k]), int(L.col[k]), int(L.size[k])
             assert (seg.label_raster[r : r + s, c : c + s] == seg.leaf_labels[k] + 1).all()
-        assert not seg.label_raster[~grid.free].any() or seg.params["clutter_m2"] > 0
+        assert not seg.label_raster[~grid.free].any()  # no obstacle here is small enough to be clutter
 
     def test_padding_the_map_shifts_the_result(self, method):
         # the quadtree is anchored at the free space, so extra rows and columns around it change nothing
