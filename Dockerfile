@@ -16,7 +16,7 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin regionmap \
     && chown regionmap:regionmap /data
 
 WORKDIR /src
-# only what the package needs: the three packages and the metadata (see .dockerignore)
+# only what the service needs: the three packages without service/tools, and the metadata (.dockerignore)
 COPY pyproject.toml README.md ./
 COPY segmentation ./segmentation
 COPY polygons ./polygons

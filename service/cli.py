@@ -245,11 +245,33 @@ def _add_map_command(sub: Any, name: str, help_text: str, description: str) -> a
     return p
 
 
-def _register_benchmark_commands(sub: Any) -> None:
-    """``regionmap evaluate`` and ``regionmap bench`` (service/benchmark_cli.py)."""
-    from .benchmark_cli import register
+TOOL_COMMANDS = {
+    "evaluate": "score a method on a room-segmentation benchmark folder (Bormann et al. 2016)",
+    "bench": "stage timings on a benchmark folder, scaling to 10000x10000, stability",
+}
 
-    register(sub)
+
+def run_tool(argv: Sequence[str]) -> int:
+    """``regionmap evaluate|bench ...``: imported only now, from ``service.tools``, which the
+    container image leaves out."""
+    try:
+        from .tools.benchmark_cli import main as tool_main
+    except ModuleNotFoundError as err:
+        if not (err.name or "").startswith("service.tools"):
+            raise
+        raise CliError(
+            f"'{argv[0]}' needs the developer tools (service.tools), which this installation leaves out; "
+            "run it from a source checkout"
+        ) from err
+    return tool_main(argv)
+
+
+def _add_tool_commands(sub: Any) -> None:
+    """The benchmark commands, listed in the help; their own options come with ``COMMAND --help``."""
+    for name, help_text in TOOL_COMMANDS.items():
+        p = sub.add_parser(name, help=help_text, add_help=False)
+        p.add_argument("args", nargs=argparse.REMAINDER)
+        p.set_defaults(run=lambda a, name=name: run_tool([name, *a.args]))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -288,15 +310,17 @@ def build_parser() -> argparse.ArgumentParser:
                      help="uvicorn log level (default info)")
     srv.set_defaults(run=cmd_serve)
 
-    # ---- benchmark commands: `evaluate` and `bench` belong to service/benchmark.py ----
-    _register_benchmark_commands(sub)
+    _add_tool_commands(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``regionmap`` console script."""
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        if argv and argv[0] in TOOL_COMMANDS:
+            return run_tool(argv)
+        args = build_parser().parse_args(argv)
         return int(args.run(args))
     except (RegionMapError, CliError) as err:
         print(f"regionmap: error: {err}", file=sys.stderr)

@@ -150,3 +150,22 @@ def test_module_entry_point_matches() -> None:
     r = subprocess.run([sys.executable, "-m", "service.cli", "--help"], capture_output=True, text=True,
                        check=False)
     assert r.returncode == 0 and "regionmap" in r.stdout
+
+
+def test_the_service_and_the_cli_never_import_the_tools() -> None:
+    # the container image has no service/tools: serving and segmenting must not need it
+    code = (
+        "import sys; import service.app, service.cli; service.app.create_app(); "
+        "service.cli.build_parser().parse_args(['segment', 'x.yaml']); "
+        "print(sorted(m for m in sys.modules if m.startswith('service.tools')))"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]", r.stdout
+
+
+def test_a_tool_command_without_the_tools_says_so() -> None:
+    # as in the container image, where service/tools is left out (None in sys.modules: not importable)
+    code = ("import sys, service.cli; sys.modules['service.tools'] = None; "
+            "sys.exit(service.cli.main(['bench']))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert r.returncode == 1 and "needs the developer tools (service.tools)" in r.stderr, r.stderr

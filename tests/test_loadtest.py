@@ -8,7 +8,7 @@ from typing import Any
 
 import pytest
 
-from service import loadtest
+from service.tools import loadtest
 
 
 @pytest.fixture(scope="module")

@@ -21,7 +21,7 @@ def test_readme_opens_with_the_two_commands() -> None:
 def test_readme_lists_every_parameter_and_setting() -> None:
     names = [*method_params(), *(p.name for p in OUTPUT_PARAMS), *(p.name for p in LOAD_PARAMS)]
     missing = [n for n in names if f"`{n}`" not in README]
-    assert not missing, f"README lacks {missing}: run python -m service.readme"
+    assert not missing, f"README lacks {missing}: run python -m service.tools.readme"
     for field in Settings.__dataclass_fields__:
         assert f"REGIONMAP_{field.upper()}" in README
 

@@ -1,10 +1,16 @@
-"""``regionmap evaluate`` and ``regionmap bench``: the benchmark commands of the CLI."""
+"""``regionmap evaluate`` and ``regionmap bench``: the benchmark commands of the CLI.
+
+``service.cli`` hands these two commands to :func:`main` when they are run, so the rest of
+the command line (and the service) never imports the tools.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import statistics
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +19,7 @@ from segmentation import METHODS, RegionMapError
 from . import bench
 from .benchmark import evaluate, find_maps, leave_one_out, print_results, results_json
 
-__all__ = ["register"]
+__all__ = ["register", "main"]
 
 
 def _params(values: list[str] | None) -> dict[str, Any]:
@@ -158,3 +164,15 @@ def _bench(args: argparse.Namespace) -> int:
     if args.json:
         args.json.write_text(json.dumps(out, indent=2))
     return 0
+
+
+def main(argv: Sequence[str]) -> int:
+    """Run ``evaluate ...`` or ``bench ...`` (``argv`` without the program name)."""
+    parser = argparse.ArgumentParser(prog="regionmap")
+    register(parser.add_subparsers(dest="command", metavar="COMMAND", required=True))
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args))
+    except RegionMapError as err:
+        print(f"regionmap: error: {err}", file=sys.stderr)
+        return 1

@@ -1,4 +1,4 @@
-"""Regenerate the parameter tables of README.md from the registry: ``python -m service.readme``.
+"""Regenerate the parameter tables of README.md from the registry: ``python -m service.tools.readme``.
 
 The tables sit between ``<!-- params:start -->`` and ``<!-- params:end -->``; the rest
 of the README is left as it is.
@@ -11,7 +11,7 @@ from pathlib import Path
 
 from segmentation import DEFAULT_METHOD, METHODS, Param
 
-from .params import LOAD_PARAMS, OUTPUT_PARAMS, describe_range, method_params
+from ..params import LOAD_PARAMS, OUTPUT_PARAMS, describe_range, method_params
 
 __all__ = ["parameter_tables", "main"]
 
@@ -47,7 +47,7 @@ def parameter_tables() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    path = Path(argv[0]) if argv else Path(__file__).resolve().parents[1] / "README.md"
+    path = Path(argv[0]) if argv else Path(__file__).resolve().parents[2] / "README.md"
     text = path.read_text()
     if START not in text or END not in text:
         print(f"{path}: no {START} ... {END} block", file=sys.stderr)

@@ -104,7 +104,7 @@ def _scaling_point(tiles: int, min_cell_m: float, method: str, k: int | None) ->
 def scaling_child(tiles: int, min_cell_m: float, method: str, k: int | None) -> dict[str, float]:
     """One scaling point in a fresh interpreter, so that its peak memory is its own."""
     code = (
-        "import json, sys; from service.bench import _scaling_point; "
+        "import json, sys; from service.tools.bench import _scaling_point; "
         f"print(json.dumps(_scaling_point({tiles}, {min_cell_m}, {method!r}, {k!r})))"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)

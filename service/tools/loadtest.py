@@ -2,8 +2,8 @@
 
 ::
 
-    python -m service.loadtest                      # 60 s, 8 clients, 2 workers (about 2 minutes in all)
-    python -m service.loadtest --duration 20 --json loadtest.json
+    python -m service.tools.loadtest                # 60 s, 8 clients, 2 workers (about 2 minutes in all)
+    python -m service.tools.loadtest --duration 20 --json loadtest.json
 
 What it does, all on 127.0.0.1 with servers it starts and stops itself:
 
@@ -52,7 +52,7 @@ __all__ = ["Payload", "Server", "load_payloads", "heavy_map", "main"]
 
 HOST = "127.0.0.1"
 SAMPLE_NAMES = ("floorplan", "floorplan_clutter", "extreme", "island", "office_1000")
-DEFAULT_BENCHMARK_DIR = Path(__file__).resolve().parents[2] / "shared" / "datasets" / "ipa"
+DEFAULT_BENCHMARK_DIR = Path(__file__).resolve().parents[3] / "shared" / "datasets" / "ipa"
 HEALTH_PERIOD_S = 0.2
 SLOW_CHUNK = 8192  # bytes per write of the slow client, one write every --slow-period-s
 
@@ -556,7 +556,8 @@ def _print(report: dict[str, Any]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m service.loadtest", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m service.tools.loadtest",
+                                     description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of load (default 60)")
     parser.add_argument("--clients", type=int, default=8, help="concurrent clients (default 8)")
     parser.add_argument("--workers", type=int, default=2, help="server worker processes (default 2)")

@@ -2,9 +2,9 @@
 
 ::
 
-    python -m service.loadcheck --check                  # each sample once; exit 1 on a bad answer
-    python -m service.loadcheck -n 30                    # p50 / p95 latency per sample map
-    python -m service.loadcheck --url http://host:8000 -n 30 --concurrency 4
+    python -m service.tools.loadcheck --check            # each sample once; exit 1 on a bad answer
+    python -m service.tools.loadcheck -n 30              # p50 / p95 latency per sample map
+    python -m service.tools.loadcheck --url http://host:8000 -n 30 --concurrency 4
 
 The maps are the packaged samples (``service/samples``), sent as multipart YAML + PGM,
 as ``curl -F yaml=@NAME.yaml -F image=@NAME.pgm URL/v1/segment`` would. Needs httpx
@@ -58,7 +58,8 @@ def _percentile(values: list[float], q: float) -> float:
 def main(argv: list[str] | None = None) -> int:
     import httpx
 
-    parser = argparse.ArgumentParser(prog="python -m service.loadcheck", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m service.tools.loadcheck",
+                                     description=__doc__.split("\n\n")[0])
     parser.add_argument("--url", default="http://127.0.0.1:8000", help="server base URL")
     parser.add_argument("--samples", type=Path, default=None, help="folder of NAME.yaml + NAME.pgm "
                         "(default: the packaged samples)")
