@@ -4,7 +4,6 @@ Pure computation on arrays (the loaders in :mod:`segmentation.io` are the only
 code that touches files). See :func:`segment`.
 """
 
-from .api import DEFAULT_METHOD, METHODS, Method, Param, get_method, resegment, segment
 from .errors import (
     ComputeLimitError,
     MapFormatError,
@@ -16,6 +15,10 @@ from .errors import (
 )
 from .grid import FREE, FREE_MAX, NO_REGION, OCCUPIED, UNKNOWN, OccupancyGrid
 from .io import LoadParameters, MapMode, load_map
+from .methods.base import Method
+from .param import Param
+from .pipeline import resegment, segment
+from .registry import DEFAULT_METHOD, METHODS, get_method
 from .result import Leaves, Segmentation, Tree
 
 __all__ = [

@@ -7,13 +7,21 @@ Only edge-sharing neighbours are linked (corner contacts are not).
 
 from __future__ import annotations
 
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from . import quadtree
+from .clearance import absorb_clutter
+from .grid import OccupancyGrid
 from .quadtree import Quadtree
 
-__all__ = ["common_edges", "edge_list"]
+__all__ = ["common_edges", "edge_list", "Graph", "build_graph"]
 
 
 def _pairs(a: NDArray[np.int32], b: NDArray[np.int32]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -63,3 +71,55 @@ def edge_list(adj: sp.csr_array) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     upper = sp.triu(adj, k=1, format="coo")
     order = np.lexsort((upper.col, upper.row))
     return upper.row[order].astype(np.int64), upper.col[order].astype(np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class Graph:
+    """What every method labels: the quadtree, the cell graph and its links.
+
+    The quadtree is anchored at the bounding box of the free space (plus a one-cell
+    margin), not at the image corner: a map padded or cropped around its free space
+    gives the same leaves, shifted. ``free`` is that window of the grid's free mask
+    (clutter absorbed); ``offset`` is its lower-left grid cell (row, col).
+    """
+
+    grid: OccupancyGrid
+    free: NDArray[np.bool_]
+    offset: tuple[int, int]
+    qt: Quadtree
+    adj: sp.csr_array
+    i: NDArray[np.int64]
+    j: NDArray[np.int64]
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | None = None) -> Graph:
+    """Quadtree (Sec. II) and cell graph (eq. 1) of a grid, with stage timings.
+
+    ``p`` holds the common parameters (``clutter_m2``, ``min_cell_m``, ``max_depth``, ``mixed``).
+    """
+    t0 = time.perf_counter()
+    (r0, r1), (c0, c1) = _free_window(grid.free)
+    free = absorb_clutter(grid.free[r0:r1, c0:c1], grid.resolution, p["clutter_m2"])
+    finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
+    qt = quadtree.decompose(
+        free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"], max_leaves=max_leaves
+    )
+    t1 = time.perf_counter()
+    adj = common_edges(qt, grid.resolution)
+    i, j = edge_list(adj)
+    return Graph(
+        grid, free, (r0, c0), qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1}
+    )
+
+
+def _free_window(free: NDArray[np.bool_]) -> tuple[tuple[int, int], tuple[int, int]]:
+    """Row and column ranges of the free cells' bounding box grown by one cell, clipped to the grid."""
+    rows = np.flatnonzero(free.any(axis=1))
+    cols = np.flatnonzero(free.any(axis=0))
+    if len(rows) == 0:
+        return (0, free.shape[0]), (0, free.shape[1])
+    return (
+        (max(int(rows[0]) - 1, 0), min(int(rows[-1]) + 2, free.shape[0])),
+        (max(int(cols[0]) - 1, 0), min(int(cols[-1]) + 2, free.shape[1])),
+    )

@@ -1,4 +1,4 @@
-"""Chow-Liu forest of the MI graph and its threshold cut (Sec. IV, Alg. 2), and noise removal.
+"""Chow-Liu forest of the cell graph and its threshold cut (Sec. IV, Alg. 2).
 
 The Chow-Liu tree of each connected sub-graph is its maximum-weight spanning tree.
 Cutting the tree edges lighter than a threshold leaves the regions. A maximum
@@ -15,12 +15,13 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
+from scipy.sparse.csgraph import minimum_spanning_tree
 
 from .errors import ParameterError
+from .labels import components
 from .result import Tree
 
-__all__ = ["CUT_EPS", "spanning_forest", "cut", "recut_region", "canonical_labels", "merge_small_regions"]
+__all__ = ["CUT_EPS", "spanning_forest", "cut", "recut_region"]
 
 CUT_EPS = 1e-9
 
@@ -68,21 +69,6 @@ def spanning_forest(
     return Tree(edges=np.stack([lo, hi], axis=1).reshape(-1, 2), weights=w[edges], n_nodes=n)
 
 
-def canonical_labels(labels: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Renumber labels 0..R-1 in order of each label's first (lowest-index) node."""
-    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")
-    remap = np.empty_like(order)
-    remap[order] = np.arange(len(order))
-    return remap[inverse.ravel()].astype(np.int64)
-
-
-def _components(n: int, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
-    g = sp.coo_array((np.ones(len(a)), (a, b)), shape=(n, n)).tocsr()
-    _, lab = connected_components(g, directed=False)
-    return canonical_labels(lab.astype(np.int64))
-
-
 def cut(tree: Tree, threshold: float) -> NDArray[np.int64]:
     """Region index of every node after cutting tree edges with ``w < threshold - CUT_EPS``.
 
@@ -99,7 +85,7 @@ def cut(tree: Tree, threshold: float) -> NDArray[np.int64]:
         raise ParameterError(f"threshold must be a finite number of bits, got {threshold!r}")
     keep = tree.weights >= threshold - CUT_EPS
     e = tree.edges[keep]
-    return _components(tree.n_nodes, e[:, 0], e[:, 1])
+    return components(tree.n_nodes, e[:, 0], e[:, 1])
 
 
 def recut_region(tree: Tree, labels: NDArray[np.int64], region: int, threshold: float) -> NDArray[np.int64]:
@@ -110,76 +96,4 @@ def recut_region(tree: Tree, labels: NDArray[np.int64], region: int, threshold: 
     a, b = tree.edges[:, 0], tree.edges[:, 1]
     inside = (labels[a] == region) & (labels[b] == region)
     keep = (labels[a] == labels[b]) & (~inside | (tree.weights >= threshold - CUT_EPS))
-    return _components(tree.n_nodes, a[keep], b[keep])
-
-
-def _drop_isolated(labels: NDArray[np.int64], small: NDArray[np.bool_]) -> NDArray[np.int64]:
-    if not small.any():
-        return labels
-    keep = ~small[labels]
-    out = np.full(labels.shape, -1, np.int64)
-    if keep.any():
-        out[keep] = canonical_labels(labels[keep])
-    return out
-
-
-def merge_small_regions(
-    labels: NDArray[np.int64],
-    area: NDArray[np.float64],
-    adj: sp.csr_array,
-    min_area: float,
-    *,
-    min_island: float = 0.0,
-) -> NDArray[np.int64]:
-    """Merge every region smaller than ``min_area`` into the neighbour it shares the longest boundary with.
-
-    Parameters
-    ----------
-    labels : ndarray of int64, shape (n,)
-        Region index per node.
-    area : ndarray of float64, shape (n,)
-        Area of each node (m^2).
-    adj : scipy.sparse.csr_array, shape (n, n)
-        Common-edge lengths between nodes (m).
-    min_area : float
-        Regions below this area (m^2) are merged into a neighbour.
-    min_island : float, keyword-only
-        A region with no neighbour (an isolated piece of free space) below this
-        area (m^2) is noise and gets the label -1; larger ones stay, however small.
-
-    Smallest regions go first; the loop ends when no small region has a neighbour.
-    Returned labels are ``0..R-1``, or -1 for dropped nodes.
-    """
-    labels = canonical_labels(np.asarray(labels, np.int64))
-    coo = sp.triu(adj, k=1, format="coo")
-    na, nb, length = coo.row.astype(np.int64), coo.col.astype(np.int64), coo.data
-    while True:
-        r = int(labels.max()) + 1 if len(labels) else 0
-        reg_area = np.bincount(labels, weights=area, minlength=r)
-        la, lb = labels[na], labels[nb]
-        cross = la != lb
-        if not cross.any():
-            return _drop_isolated(labels, reg_area < min_island)
-        ra, rb, lw = la[cross], lb[cross], length[cross]
-        shared = sp.coo_array(
-            (np.concatenate([lw, lw]), (np.concatenate([ra, rb]), np.concatenate([rb, ra]))), shape=(r, r)
-        ).tocsr()
-        shared.sum_duplicates()
-        has_nbr = np.diff(shared.indptr) > 0
-        small = np.nonzero((reg_area < min_area) & has_nbr)[0]
-        if len(small) == 0:
-            return _drop_isolated(labels, reg_area < min_island)
-        # merge only the smallest region of each neighbourhood per round, so that two
-        # small neighbours do not both move away from each other
-        small = small[np.argsort(reg_area[small], kind="stable")]
-        target = np.arange(r)
-        taken = np.zeros(r, bool)
-        for s in small:
-            lo, hi = shared.indptr[s], shared.indptr[s + 1]
-            nbrs, lens = shared.indices[lo:hi], shared.data[lo:hi]
-            best = nbrs[np.lexsort((nbrs, -lens))[0]]
-            if taken[s] or taken[best]:
-                continue
-            target[s] = best
-            taken[s] = taken[best] = True
-        labels = canonical_labels(target[labels])
+    return components(tree.n_nodes, a[keep], b[keep])

@@ -22,11 +22,10 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .chowliu import canonical_labels
 from .errors import ParameterError
+from .labels import components
 from .quadtree import Quadtree
 from .result import Tree
 
@@ -165,9 +164,7 @@ def persistence_cut(
         top[ra] = max(top[ra], top[rb])
         keep[e] = True
     kept = tree.edges[keep]
-    g = sp.coo_array((np.ones(len(kept)), (kept[:, 0], kept[:, 1])), shape=(n, n)).tocsr()
-    _, lab = sp.csgraph.connected_components(g, directed=False)
-    return canonical_labels(lab.astype(np.int64))
+    return components(n, kept[:, 0], kept[:, 1])
 
 
 def absorb_clutter(free: NDArray[np.bool_], resolution: float, max_area_m2: float) -> NDArray[np.bool_]:

@@ -1,7 +1,7 @@
 """The /v1/maps resources (issue 6): stored maps, their regions, names that survive, and the page at ``/``.
 
 Routes parse, call the store and the pure libraries (``segmentation``, ``polygons``,
-:mod:`service.edits`, :mod:`service.carryover`) and shape the answer.
+:mod:`segmentation.edits`, :mod:`segmentation.carryover`) and shape the answer.
 
 Resources::
 
@@ -61,10 +61,9 @@ from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 import polygons
-from segmentation import OccupancyGrid, ParameterError, Segmentation, get_method, resegment, segment
+from segmentation import OccupancyGrid, ParameterError, Segmentation, edits, get_method, resegment, segment
+from segmentation.carryover import Plan, Region, plan_regions
 
-from . import edits
-from .carryover import Plan, Region, plan_regions
 from .errors import ForbiddenError, PreconditionRequiredError, UnauthorizedError
 from .inputs import media_type, read_job
 from .jobs import run_segmentation

@@ -31,26 +31,29 @@ __all__ = [
 ]
 
 OUTPUT_PARAMS: tuple[Param, ...] = (
-    Param("frame", str, "map", "coordinates of the GeoJSON: map = metres in the map frame (the YAML's "
-          "origin and resolution applied, as RViz shows it), pixel = image pixels (x right, y down, "
-          "top-left corner 0,0)", choices=("map", "pixel")),
-    Param("simplify_m", float, None, "simplify region outlines by this tolerance (Douglas-Peucker); "
-          "unset keeps the exact cell boundaries", "m", 0.0, 1e6, nullable=True),
-    Param("convex_parts", bool, False,
-          "also give each region's convex parts (rectangles), as properties.convex_parts (a MultiPolygon)"),
+    Param("frame", kind=str, default="map", description="coordinates of the GeoJSON: map = metres in the "
+          "map frame (the YAML's origin and resolution applied, as RViz shows it), pixel = image pixels "
+          "(x right, y down, top-left corner 0,0)", choices=("map", "pixel")),
+    Param("simplify_m", kind=float, default=None, description="simplify region outlines by this tolerance "
+          "(Douglas-Peucker); unset keeps the exact cell boundaries", unit="m", minimum=0.0, maximum=1e6,
+          nullable=True),
+    Param("convex_parts", kind=bool, default=False, description="also give each region's convex parts "
+          "(rectangles), as properties.convex_parts (a MultiPolygon)"),
 )
 
 LOAD_PARAMS: tuple[Param, ...] = (
-    Param("resolution", float, 0.05, "map resolution of a bare image (the map_server YAML 'resolution')",
-          "m/pixel", 1e-9, 1e6),
-    Param("origin", str, "0,0,0", "pose x,y,yaw of the lower-left pixel of a bare image (the map_server "
-          "YAML 'origin'), metres, metres, radians"),
-    Param("negate", bool, False, "map_server 'negate': white is occupied instead of free"),
-    Param("occupied_thresh", float, 0.65, "map_server 'occupied_thresh': occupancy above it is occupied",
-          None, 0.0, 1.0),
-    Param("free_thresh", float, 0.196, "map_server 'free_thresh': occupancy below it is free",
-          None, 0.0, 1.0),
-    Param("mode", str, "trinary", "map_server 'mode'", choices=tuple(m.value for m in MapMode)),
+    Param("resolution", kind=float, default=0.05, description="map resolution of a bare image (the "
+          "map_server YAML 'resolution')", unit="m/pixel", minimum=1e-9, maximum=1e6),
+    Param("origin", kind=str, default="0,0,0", description="pose x,y,yaw of the lower-left pixel of a bare "
+          "image (the map_server YAML 'origin'), metres, metres, radians"),
+    Param("negate", kind=bool, default=False, description="map_server 'negate': white is occupied instead "
+          "of free"),
+    Param("occupied_thresh", kind=float, default=0.65, description="map_server 'occupied_thresh': "
+          "occupancy above it is occupied", minimum=0.0, maximum=1.0),
+    Param("free_thresh", kind=float, default=0.196, description="map_server 'free_thresh': occupancy below "
+          "it is free", minimum=0.0, maximum=1.0),
+    Param("mode", kind=str, default="trinary", description="map_server 'mode'",
+          choices=tuple(m.value for m in MapMode)),
 )
 
 _OUTPUT = {p.name: p for p in OUTPUT_PARAMS}

@@ -57,8 +57,7 @@ from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column
 from sqlalchemy.pool import StaticPool
 
 from segmentation import Leaves, OccupancyGrid, RegionMapError, Segmentation, Tree
-
-from .carryover import Region
+from segmentation.carryover import Region
 
 __all__ = [
     "DEFAULT_DATABASE_URL",

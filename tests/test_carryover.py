@@ -1,4 +1,4 @@
-"""Name carry-over by overlap (service/carryover.py): literal rasters, the rule's edge cases, invariants."""
+"""Name carry-over by overlap (segmentation/carryover.py): literal rasters, edge cases, invariants."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from segmentation import ParameterError
-from service.carryover import Region, carry_over, overlaps, plan_regions
+from segmentation.carryover import Region, carry_over, overlaps, plan_regions
 
 
 def test_overlap_table_of_a_literal_pair() -> None:

@@ -5,7 +5,9 @@ import pytest
 import scipy.sparse as sp
 
 from segmentation import ParameterError
-from segmentation.chowliu import canonical_labels, cut, merge_small_regions, recut_region, spanning_forest
+from segmentation.chowliu import cut, recut_region, spanning_forest
+from segmentation.labels import canonical_labels
+from segmentation.noise import merge_small_regions
 
 # a path 0-1-2-3-4 plus chords; weights chosen so that the forest is known
 NI = np.array([0, 1, 2, 3, 0, 1, 5])

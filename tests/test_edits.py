@@ -1,4 +1,4 @@
-"""A person's corrections (service/edits.py): merge and split on small built maps, with their invariants."""
+"""A person's corrections (segmentation/edits.py): merge and split on small built maps, and invariants."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from segmentation import METHODS, OccupancyGrid, ParameterError, Segmentation, segment
-from service.edits import merge_regions, split_region
+from segmentation.edits import merge_regions, split_region
 
 
 def _rooms(n: int) -> OccupancyGrid:

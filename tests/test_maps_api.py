@@ -12,8 +12,8 @@ import cv2
 import numpy as np
 import pytest
 
+from segmentation.carryover import carry_over
 from service.app import create_app
-from service.carryover import carry_over
 from service.settings import Settings
 from service.store import CATEGORIES
 

@@ -16,7 +16,7 @@ from segmentation import (
     resegment,
     segment,
 )
-from segmentation.api import build_graph
+from segmentation.cellgraph import build_graph
 from segmentation.grid import image_rows
 from segmentation.metrics import score
 

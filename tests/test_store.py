@@ -16,8 +16,8 @@ import pytest
 import sqlalchemy
 
 from segmentation import OccupancyGrid, Segmentation, load_map, segment
-from service.carryover import Region
-from service.edits import merge_regions
+from segmentation.carryover import Region
+from segmentation.edits import merge_regions
 from service.store import (
     MapNotStoredError,
     RegionNotStoredError,

@@ -21,7 +21,8 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from segmentation import NO_REGION, ParameterError
+from .errors import ParameterError
+from .grid import NO_REGION
 
 _DENSE_BINS = 1 << 24  # up to 16 M (old, new) label pairs are counted with one bincount
 

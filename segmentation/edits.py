@@ -24,11 +24,13 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import connected_components
 
-from segmentation import NO_REGION, ParameterError, Segmentation
-from segmentation.chowliu import canonical_labels, merge_small_regions
-from segmentation.raster import fill_free
+from .errors import ParameterError
+from .grid import NO_REGION
+from .labels import canonical_labels, components
+from .noise import merge_small_regions
+from .raster import fill_free
+from .result import Segmentation
 
 __all__ = ["merge_regions", "split_region"]
 
@@ -119,11 +121,6 @@ def _descending(weights: NDArray[np.float64]) -> NDArray[np.int64]:
     return np.lexsort((np.arange(len(weights)), -weights))
 
 
-def _components(n: int, edges: NDArray[np.int64]) -> NDArray[np.int64]:
-    g = sp.coo_array((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n)).tocsr()
-    return connected_components(g, directed=False)[1].astype(np.int64)
-
-
 def _weakest_links(
     edges: NDArray[np.int64], weights: NDArray[np.float64], area: NDArray[np.float64], min_area: float
 ) -> NDArray[np.int64]:
@@ -146,7 +143,8 @@ def _weakest_links(
             best = k + 1
     if best < 0:
         return np.zeros(len(area), np.int64)
-    return _components(len(area), edges[order[:best]])
+    chosen = edges[order[:best]]
+    return components(len(area), chosen[:, 0], chosen[:, 1])
 
 
 def _absorb(

@@ -1,0 +1,38 @@
+"""Region labellings of graph nodes: the canonical numbering and the connected components of edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.sparse.csgraph import connected_components
+
+__all__ = ["canonical_labels", "components"]
+
+
+def canonical_labels(labels: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Renumber labels 0..R-1 in order of each label's first (lowest-index) node.
+
+    Examples
+    --------
+    >>> canonical_labels(np.array([5, 5, 2, 9, 2])).tolist()
+    [0, 0, 1, 2, 1]
+    """
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    remap = np.empty_like(order)
+    remap[order] = np.arange(len(order))
+    return remap[inverse.ravel()].astype(np.int64)
+
+
+def components(n: int, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Canonical label of every node ``0..n-1`` of the graph with edges ``(a[e], b[e])``.
+
+    Examples
+    --------
+    >>> components(4, np.array([0, 2]), np.array([3, 1])).tolist()
+    [0, 1, 1, 0]
+    """
+    g = sp.coo_array((np.ones(len(a)), (a, b)), shape=(n, n)).tocsr()
+    _, lab = connected_components(g, directed=False)
+    return canonical_labels(lab.astype(np.int64))

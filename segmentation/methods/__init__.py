@@ -1,0 +1,1 @@
+"""The segmentation methods, one module each; :mod:`segmentation.registry` lists them by name."""

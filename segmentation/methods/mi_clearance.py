@@ -1,0 +1,94 @@
+"""The default method: a Chow-Liu tree of free-space clearance, cut at doors (``mi_clearance``)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import chowliu, clearance, mi
+from ..cellgraph import Graph
+from ..param import Param
+from ..result import Tree
+from .base import Method, common_params
+
+__all__ = ["METHOD"]
+
+PARAMS = (
+    Param(
+        "threshold",
+        kind=float,
+        default=0.7,
+        description="door ratio: a passage is cut when its clearance is below threshold times "
+        "the peak clearance of the smaller side",
+        minimum=0.01,
+        maximum=1.0,
+    ),
+    Param(
+        "door_max_m",
+        kind=float,
+        default=1.8,
+        description="passages wider than this are never cut",
+        unit="m",
+        minimum=0.0,
+        maximum=1e3,
+    ),
+    Param(
+        "mi_weight",
+        kind=float,
+        default=0.0,
+        description="weight of the MI (bits) added to the clearance (m) of each link",
+        unit="m/bit",
+        minimum=0.0,
+        maximum=10.0,
+    ),
+    Param(
+        "peak_weight",
+        kind=float,
+        default=0.02,
+        description="the Chow-Liu tree ranks each link by its clearance plus this times the larger peak "
+        "clearance of its two cells (the cut still compares clearances alone)",
+        unit="m/m",
+        minimum=0.0,
+        maximum=10.0,
+    ),
+)
+
+
+def label(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
+    t0 = time.perf_counter()
+    cmap = clearance.clearance(g.free, g.grid.resolution, finest=g.qt.finest)
+    w = clearance.bottlenecks(g.qt, cmap, g.i, g.j)
+    peak = clearance.peaks(g.qt, cmap)
+    if p["mi_weight"] > 0:
+        w = w + p["mi_weight"] * mi.mutual_information(g.adj, g.i, g.j)
+    # among links of about the same clearance, the tree prefers the one towards the roomier cell, so
+    # the thin cells along a wall join the room they face, not a chain along the wall to a door
+    rank = w + p["peak_weight"] * np.maximum(peak[g.i], peak[g.j])
+    t1 = time.perf_counter()
+    forest = chowliu.spanning_forest(g.i, g.j, w, len(g.qt.leaves), rank_by=rank)
+    tree = Tree(forest.edges, forest.weights, forest.n_nodes, node_weights=peak)
+    t2 = time.perf_counter()
+    labels = recut(tree, p)
+    g.timings.update(mi=t1 - t0, tree=t2 - t1, cut=time.perf_counter() - t2)
+    return labels, tree
+
+
+def recut(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
+    assert tree.node_weights is not None
+    return clearance.persistence_cut(
+        tree, tree.node_weights, threshold=p["threshold"], door_max_m=p["door_max_m"]
+    )
+
+
+METHOD = Method(
+    name="mi_clearance",
+    description="the default: quadtree cell graph whose links carry the free-space clearance at their "
+    "common edge (fused with MI), Chow-Liu tree, cut at passages narrow relative to both sides; small "
+    "clutter absorbed",
+    params=common_params(min_cell_m=0.2, clutter_m2=0.5) + PARAMS,
+    label=label,
+    recut=recut,
+)

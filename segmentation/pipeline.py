@@ -1,0 +1,113 @@
+"""The pipeline every method shares: :func:`segment`, and :func:`resegment` of a stored tree."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .cellgraph import Graph, build_graph
+from .errors import ParameterError
+from .grid import OccupancyGrid
+from .labels import canonical_labels
+from .methods.base import Method
+from .noise import merge_small_regions
+from .raster import fill_free, paint_leaves
+from .registry import DEFAULT_METHOD, get_method
+from .result import Leaves, Segmentation, Tree
+
+__all__ = ["segment", "resegment"]
+
+
+def _finish(
+    g: Graph, method: Method, p: dict[str, Any], labels: NDArray[np.int64], tree: Tree | None
+) -> Segmentation:
+    """Noise removal, the label raster and the result, from a method's labels."""
+    t0 = time.perf_counter()
+    area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
+    labels = merge_small_regions(labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"])
+    t1 = time.perf_counter()
+    window = fill_free(paint_leaves(g.qt, labels, g.free.shape), g.free, max_steps=4 * g.qt.finest)
+    raster = np.zeros(g.grid.shape, np.int32)
+    r0, c0 = g.offset
+    raster[r0 : r0 + window.shape[0], c0 : c0 + window.shape[1]] = window
+    g.timings.update(merge=t1 - t0, raster=time.perf_counter() - t1)
+    params = dict(p)
+    params["finest_cells"] = g.qt.finest
+    params["depth"] = g.qt.max_depth
+    leaves = Leaves(row=g.qt.leaves.row + r0, col=g.qt.leaves.col + c0, size=g.qt.leaves.size)
+    return Segmentation(
+        grid=g.grid,
+        leaves=leaves,
+        leaf_labels=labels,
+        label_raster=raster,
+        n_regions=int(labels.max()) + 1 if len(labels) else 0,
+        tree=tree,
+        method=method.name,
+        params=params,
+        timings=dict(g.timings),
+    )
+
+
+def segment(
+    grid: OccupancyGrid, *, method: str = DEFAULT_METHOD, max_leaves: int | None = None, **params: Any
+) -> Segmentation:
+    """Segment the free space of an occupancy grid into regions.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The map.
+    method : str, keyword-only
+        A name from :data:`METHODS` (``get_method`` lists them).
+    max_leaves : int, optional, keyword-only
+        Refuse maps that decompose into more quadtree leaves (a service limit).
+    **params
+        The method's parameters (``METHODS[method].params``); unknown names raise.
+
+    Returns
+    -------
+    Segmentation
+
+    Examples
+    --------
+    Two 3 m x 3 m rooms joined by a 0.9 m door in a 0.2 m wall:
+
+    >>> free = np.zeros((60, 124), bool); free[:, :60] = True; free[:, 64:] = True; free[20:38, 60:64] = True
+    >>> g = OccupancyGrid(np.where(free, 0, 100).astype(np.int8), 0.05)
+    >>> segment(g).n_regions
+    2
+    """
+    m = get_method(method)
+    p = m.resolve(params)
+    g = build_graph(grid, p, max_leaves=max_leaves)
+    labels, tree = m.label(g, p)
+    return _finish(g, m, p, labels, tree)
+
+
+def resegment(seg: Segmentation, *, threshold: float, region: int | None = None) -> Segmentation:
+    """Re-cut a tree-based segmentation at another threshold without recomputing the tree.
+
+    With ``region`` given, only that region is split further (the paper's Fig. 7b):
+    the other regions keep their cells, and the region's cells take the labels of
+    the new cut.
+    """
+    m = get_method(seg.method)
+    if seg.tree is None or m.recut is None:
+        raise ParameterError(f"method {seg.method!r} has no tree to re-cut; run segment() again instead")
+    p = {k: v for k, v in seg.params.items() if k in {q.name for q in m.params}}
+    p["threshold"] = m.param("threshold").check(threshold)
+    labels = m.recut(seg.tree, p)
+    if region is not None:
+        if not isinstance(region, int) or not 0 <= region < seg.n_regions:
+            raise ParameterError(f"region {region!r} does not exist; regions are 0..{seg.n_regions - 1}")
+        old = seg.leaf_labels
+        # the region's cells, and the noise specks (-1), take the new cut; the specks are isolated,
+        # so the noise removal in _finish drops them again
+        recut = (old == region) | (old < 0)
+        labels = canonical_labels(np.where(recut, seg.n_regions + labels, old))
+        p["min_region_m2"] = 0.0
+    g = build_graph(seg.grid, p)
+    return _finish(g, m, p, labels, seg.tree)
