@@ -7,12 +7,13 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 
+from .api import install_routes
+from .api.deps import AppState, LazyStore
 from .errors import install_error_handlers
-from .maps_api import install_maps
 from .middleware import BodyLimitMiddleware
 from .pool import WorkerPool
-from .routes import AppState, health_router, v1_router
 from .settings import Settings
+from .store import DEFAULT_DATABASE_URL
 
 __all__ = ["create_app"]
 
@@ -34,10 +35,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         Defaults to :meth:`Settings.from_env` (``REGIONMAP_*`` variables), read now,
         not at import time.
 
-    The worker processes start with the app (its lifespan) and stop with it.
+    The worker processes start with the app (its lifespan) and stop with it. The map store
+    at ``REGIONMAP_DATABASE_URL`` (default ``sqlite:///regionmap.db``) opens on first use and
+    closes with the app (or with ``app.state.regionmap.store.close()``).
     """
     settings = settings if settings is not None else Settings.from_env()
-    state = AppState(settings=settings)
+    state = AppState(settings=settings, store=LazyStore(settings.database_url or DEFAULT_DATABASE_URL))
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
@@ -48,7 +51,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             if state.pool is pool:
                 state.pool = None
             pool.close()
-            app.state.maps_store.close()
+            state.store.close()
 
     app = FastAPI(title="regionmap", version="0.1.0", description=DESCRIPTION, lifespan=lifespan,
                   docs_url="/docs", redoc_url=None)
@@ -56,7 +59,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes,
                        timeout_s=settings.body_timeout_s)
     install_error_handlers(app)
-    app.include_router(v1_router)
-    app.include_router(health_router)
-    install_maps(app, settings)  # /v1/maps (stored maps and their names) and the labelling page at /
+    install_routes(app)
     return app

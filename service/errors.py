@@ -31,6 +31,7 @@ from segmentation.errors import (
     UnknownMethodError,
 )
 
+from .schemas import ErrorPublic
 from .store import MapNotStoredError, RegionNotStoredError, VersionMismatchError
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "ForbiddenError",
     "PreconditionRequiredError",
     "ERRORS",
+    "responses",
     "error_status",
     "error_response",
     "install_error_handlers",
@@ -93,29 +95,30 @@ class PreconditionRequiredError(ServiceError, ValueError):
     """A write that must say which version it is based on (``If-Match``) does not."""
 
 
-# (exception class, HTTP status, "type"), most specific first: the first match wins.
-ERRORS: tuple[tuple[type[BaseException], int, str], ...] = (
-    (UnknownMethodError, 422, "unknown_method"),
-    (ParameterError, 422, "invalid_parameter"),
-    (MapTooLargeError, 413, "map_too_large"),
-    (ComputeLimitError, 413, "compute_limit"),
-    (MapNotFoundError, 422, "invalid_map"),
-    (MapFormatError, 422, "invalid_map"),
-    (UnsupportedMediaTypeError, 415, "unsupported_media_type"),
-    (BodyTooLargeError, 413, "body_too_large"),
-    (ComputeTimeoutError, 503, "timeout"),
-    (WorkerCrashedError, 503, "worker_crashed"),
-    (ComputeMemoryError, 413, "memory_limit"),
-    (BodyTimeoutError, 408, "body_timeout"),
-    (UnauthorizedError, 401, "unauthorized"),
-    (ForbiddenError, 403, "forbidden"),
-    (PreconditionRequiredError, 428, "precondition_required"),
-    (MapNotStoredError, 404, "map_not_found"),
-    (RegionNotStoredError, 404, "region_not_found"),
-    (VersionMismatchError, 412, "version_mismatch"),
-    (RequestValidationError, 422, "request_validation"),
-    (ClientDisconnect, 400, "client_disconnected"),  # nobody reads it; it must not be a logged 500
-    (RegionMapError, 422, "regionmap_error"),
+# (exception class, HTTP status, "type", what it means for the OpenAPI text), most specific first:
+# the first match wins. The handlers and every route's documented error responses come from here.
+ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
+    (UnknownMethodError, 422, "unknown_method", "a method name not in the registry"),
+    (ParameterError, 422, "invalid_parameter", "an unknown parameter or a value out of its range"),
+    (MapTooLargeError, 413, "map_too_large", "more pixels than the server's limit"),
+    (ComputeLimitError, 413, "compute_limit", "more quadtree leaves than the server's limit"),
+    (MapNotFoundError, 422, "invalid_map", "a malformed map"),
+    (MapFormatError, 422, "invalid_map", "a malformed map"),
+    (UnsupportedMediaTypeError, 415, "unsupported_media_type", "a Content-Type not read here"),
+    (BodyTooLargeError, 413, "body_too_large", "a body longer than the server's limit"),
+    (ComputeTimeoutError, 503, "timeout", "the time limit passed, or no worker was free; retry later"),
+    (WorkerCrashedError, 503, "worker_crashed", "the worker died; retry later"),
+    (ComputeMemoryError, 413, "memory_limit", "more memory than a worker may use"),
+    (BodyTimeoutError, 408, "body_timeout", "the body did not arrive within the body time limit"),
+    (UnauthorizedError, 401, "unauthorized", "the API token is missing (only when the server has one)"),
+    (ForbiddenError, 403, "forbidden", "the API token is wrong"),
+    (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
+    (MapNotStoredError, 404, "map_not_found", "no such map"),
+    (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),
+    (VersionMismatchError, 412, "version_mismatch", "If-Match names an older version: fetch it again"),
+    (RequestValidationError, 422, "request_validation", "a request field of the wrong type or range"),
+    (ClientDisconnect, 400, "client_disconnected", "the client left"),  # nobody reads it; not a logged 500
+    (RegionMapError, 422, "regionmap_error", "any other error in the request"),
 )
 
 _HTTP_TYPES = {400: "bad_request", 401: "unauthorized", 404: "not_found", 405: "method_not_allowed",
@@ -124,6 +127,7 @@ _RETRY_AFTER_S = "5"
 # FastAPI answers a JSON body it cannot decode with this 400; it is a malformed request like any
 # other, so it gets the 422 the routes document, with a detail that says what is accepted
 _FASTAPI_BAD_BODY = "There was an error parsing the body"
+_BAD_BODY_TYPE = "invalid_body"
 
 
 def _bad_body(exc: BaseException) -> bool:
@@ -133,14 +137,30 @@ def _bad_body(exc: BaseException) -> bool:
 
 def error_status(exc: BaseException) -> tuple[int, str]:
     """``(status, type)`` of an exception by :data:`ERRORS`; ``(500, "internal_error")`` if none matches."""
-    for cls, status, kind in ERRORS:
+    for cls, status, kind, _ in ERRORS:
         if isinstance(exc, cls):
             return status, kind
     if _bad_body(exc):
-        return 422, "invalid_body"
+        return 422, _BAD_BODY_TYPE
     if isinstance(exc, StarletteHTTPException):
         return exc.status_code, _HTTP_TYPES.get(exc.status_code, "http_error")
     return 500, "internal_error"
+
+
+def responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
+    """OpenAPI ``responses`` of a route that may answer these error statuses, from :data:`ERRORS`.
+
+    Every error body is ``{type, detail}``; the description lists each type with its meaning.
+    """
+    out: dict[int | str, dict[str, Any]] = {}
+    for status in statuses:
+        kinds = dict.fromkeys(f"{kind}: {text}" for _, s, kind, text in ERRORS if s == status)
+        if status == 422:
+            kinds[f"{_BAD_BODY_TYPE}: a JSON body that does not parse"] = None
+        if not kinds:
+            raise ValueError(f"no error class answers {status}")
+        out[status] = {"model": ErrorPublic, "description": "; ".join(kinds)}
+    return out
 
 
 def _detail(exc: BaseException) -> str:

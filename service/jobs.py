@@ -24,6 +24,8 @@ __all__ = [
     "Job",
     "load_grid",
     "segment_grid",
+    "GridJob",
+    "segment_stored_grid",
     "run_segmentation",
     "feature_collection",
     "dump_geojson",
@@ -67,6 +69,21 @@ def load_grid(source: MapSource, *, max_pixels: int) -> OccupancyGrid:
 def segment_grid(grid: OccupancyGrid, options: Options, *, max_leaves: int | None = None) -> Segmentation:
     """Segment ``grid`` with the method and parameters of ``options``."""
     return segment(grid, method=options.method, max_leaves=max_leaves, **options.params)
+
+
+@dataclass(frozen=True, eq=False)
+class GridJob:
+    """A stored map's grid to segment again, with another method or other parameters."""
+
+    grid: OccupancyGrid
+    method: str
+    params: dict[str, Any]
+    max_leaves: int | None = None
+
+
+def segment_stored_grid(job: GridJob) -> Segmentation:
+    """Segment a stored map's grid again."""
+    return segment(job.grid, method=job.method, max_leaves=job.max_leaves, **job.params)
 
 
 def run_segmentation(job: Job) -> Segmentation:

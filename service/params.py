@@ -24,6 +24,7 @@ __all__ = [
     "method_params",
     "from_text",
     "parse_options",
+    "parse_output_options",
     "parse_load_parameters",
     "describe_range",
     "describe_param",
@@ -219,6 +220,22 @@ def parse_options(
     defaults = {p.name: p.default for p in OUTPUT_PARAMS}
     defaults.update(output)
     return Options(method=method.name, params=params, **defaults), load
+
+
+def parse_output_options(items: Iterable[tuple[str, str]]) -> dict[str, Any]:
+    """The output parameters (``frame``, ``simplify_m``, ``convex_parts``) of a query, defaults filled in.
+
+    Raises
+    ------
+    ParameterError
+        Any other name, or a bad value; the message lists what is accepted.
+    """
+    out = {p.name: p.default for p in OUTPUT_PARAMS}
+    for key, text in items:
+        if key not in _OUTPUT:
+            raise ParameterError(f"unknown query parameter {key!r}; accepted: {sorted(_OUTPUT)}")
+        out[key] = from_text(_OUTPUT[key], text)
+    return out
 
 
 def _origin(text: str) -> tuple[float, float, float]:

@@ -39,7 +39,7 @@ def db(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def client(db: Path) -> Iterator[TestClient]:
     with _client(db) as c:
         yield c
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 def _multipart(name: str = "floorplan") -> dict[str, Any]:
@@ -462,7 +462,7 @@ def test_token_guards_writes_only(tmp_path: Path) -> None:
             headers={"If-Match": "*", "Authorization": f"Bearer {TOKEN}"},
         )
         assert ok.status_code == 200
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 def test_names_survive_a_new_app_on_the_same_database(tmp_path: Path) -> None:
@@ -471,14 +471,14 @@ def test_names_survive_a_new_app_on_the_same_database(tmp_path: Path) -> None:
         m = upload(c)
         feats, etag = regions(c, m["id"])
         name(c, m["id"], feats[2]["properties"]["id"], etag, name="Stairwell", category="stairs")
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
     with _client(db) as c:
         feats, etag = regions(c, m["id"])
         assert etag == '"2"'
         assert [
             (f["properties"]["name"], f["properties"]["category"]) for f in feats if f["properties"]["name"]
         ] == [("Stairwell", "stairs")]
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 def test_openapi_documents_the_routes(client: TestClient) -> None:

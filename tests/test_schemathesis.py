@@ -36,7 +36,7 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 schemathesis.serializer.alias("image/x-portable-graymap", "application/octet-stream")  # raw bytes, like PNG
 
 _ALLOW = ("OPTIONS answers 405 with only one method in Allow: Starlette matches one APIRoute per method, "
-          "and RFC 9110 wants every method of the resource in Allow (service/app.py or service/maps_api.py)")
+          "and RFC 9110 wants every method of the resource in Allow (service/app.py or service/api/)")
 
 # Operations that fail now, and why (the first failures Hypothesis stopped at; there may be more).
 # Not strict: Schemathesis' pytest plugin crashes on a strict XPASS; an entry that passes

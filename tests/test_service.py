@@ -98,7 +98,7 @@ def ready(client: TestClient) -> TestClient:
 def client() -> Iterator[TestClient]:
     with TestClient(create_app(Settings(**LIMITS)), raise_server_exceptions=False) as c:
         yield ready(c)
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 @pytest.fixture(scope="module")
@@ -420,7 +420,7 @@ def test_too_many_leaves_is_413_compute_limit() -> None:
     with TestClient(create_app(Settings(max_leaves=50, workers=1))) as c:
         body = assert_error(c.post("/v1/segment", files=form()), 413, "compute_limit", "50")
         assert "min_cell_m" in body["detail"] or "leaves" in body["detail"]
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 def test_time_limit_is_503_and_the_worker_is_replaced() -> None:
@@ -429,7 +429,7 @@ def test_time_limit_is_503_and_the_worker_is_replaced() -> None:
         assert_error(r, 503, "timeout", "time limit")
         assert r.headers["retry-after"]
         assert c.get("/healthz").status_code == 200
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 # --- discovery and health ------------------------------------------------------------------------
@@ -504,7 +504,7 @@ def test_api_token_guards_the_computing_routes() -> None:
         assert r.status_code == 200
         assert c.get("/v1/methods").status_code == 200  # reads stay open
         assert c.get("/healthz").status_code == 200
-        c.app.state.maps_store.close()
+        c.app.state.regionmap.store.close()
 
 
 # --- never a 5xx for client input ----------------------------------------------------------------

@@ -1,0 +1,30 @@
+"""Liveness and readiness: GET /healthz and GET /readyz."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+
+from ..schemas import HealthPublic, ReadyPublic
+from .deps import StateDep
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["health"])
+
+
+@router.get("/healthz", summary="Alive", response_model=HealthPublic)
+def healthz() -> dict[str, str]:
+    """200 while the process answers at all."""
+    return {"status": "ok"}
+
+
+@router.get("/readyz", summary="Ready", response_model=ReadyPublic,
+            responses={503: {"model": ReadyPublic, "description": "worker processes still starting"}})
+def readyz(state: StateDep) -> JSONResponse:
+    """200 once the worker processes have started; 503 before."""
+    pool = state.pool
+    ready = pool is not None and pool.ready
+    body = {"status": "ready" if ready else "starting", "workers": pool.size if pool else 0,
+            "busy": pool.busy if pool else 0}
+    return JSONResponse(body, status_code=200 if ready else 503)

@@ -1,0 +1,177 @@
+"""The stored maps: POST/GET /v1/maps, GET/DELETE /v1/maps/{id}, its picture, and the categories.
+
+Upload takes the same bodies and query as ``POST /v1/segment``, plus ``name`` and
+``robot_id``; the map is segmented and stored, every region unnamed. Every write bumps
+the map's ``version``, sent as ``ETag: "<version>"``; ``DELETE`` honours ``If-Match``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Annotated, Any
+from urllib.parse import urlencode
+
+from fastapi import APIRouter, Query, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse
+
+import polygons
+from segmentation import ParameterError
+
+from ..caches import PLAIN_PICTURES, SHAPES
+from ..errors import responses
+from ..inputs import media_type, read_job
+from ..jobs import run_segmentation
+from ..labelling import map_public, shapes
+from ..maps_schemas import CategoriesPublic, MapListPublic, MapPublic
+from ..params import parse_output_options
+from ..preconditions import etag, if_match
+from ..store import CATEGORIES
+from .deps import MAX_ID, NEEDS_TOKEN, MapId, PoolDep, StateDep, StoreDep
+
+__all__ = ["router"]
+
+router = APIRouter(prefix="/v1", tags=["maps"])
+_MAP_QUERY = ("name", "robot_id")
+
+
+def _without_query(request: Request, keys: Iterable[str]) -> tuple[Request, dict[str, str]]:
+    """The request minus some query keys (the map's own fields), so the /v1/segment parser reads the rest."""
+    keys = set(keys)
+    taken: dict[str, str] = {}
+    rest = []
+    for k, v in request.query_params.multi_items():
+        if k in keys:
+            if k in taken:
+                raise ParameterError(f"parameter {k!r} is given more than once")
+            taken[k] = v
+        else:
+            rest.append((k, v))
+    scope = dict(request.scope)
+    scope["query_string"] = urlencode(rest).encode()
+    return Request(scope, request.receive), taken
+
+
+def _text_field(value: str | None, what: str, *, required: bool) -> str | None:
+    v = (value or "").strip()
+    if not v:
+        if required:
+            raise ParameterError(f"{what} is required (a query parameter, e.g. ?{what}=floor+2)")
+        return None
+    if len(v) > 200 or any(not ch.isprintable() for ch in v):
+        raise ParameterError(f"{what} must be printable text of at most 200 characters")
+    return v
+
+
+@router.get("/categories", summary="The region categories", response_model=CategoriesPublic)
+def list_categories() -> dict[str, Any]:
+    """The vocabulary a region's ``category`` is chosen from."""
+    return {"categories": list(CATEGORIES)}
+
+
+@router.post(
+    "/maps",
+    summary="Store a map and segment it",
+    status_code=201,
+    response_model=MapPublic,
+    dependencies=NEEDS_TOKEN,
+    responses=responses(401, 403, 408, 413, 415, 422, 503),
+)
+async def create_map(request: Request, state: StateDep, pool: PoolDep, store: StoreDep) -> JSONResponse:
+    """Upload a map exactly as for ``POST /v1/segment`` (multipart YAML + image, a bare PNG/PGM, or
+    nav_msgs/OccupancyGrid JSON, with the same query parameters), plus ``name`` (required) and
+    ``robot_id`` (optional) in the query. It is segmented and stored; every region starts unnamed."""
+    rest, fields = _without_query(request, _MAP_QUERY)
+    name = _text_field(fields.get("name"), "name", required=True)
+    robot_id = _text_field(fields.get("robot_id"), "robot_id", required=False)
+    job = await read_job(rest, state.settings)
+    seg = await pool.run(run_segmentation, job, timeout_s=state.settings.request_timeout_s)
+    assert name is not None
+    info = await run_in_threadpool(
+        store.create_map,
+        name=name,
+        robot_id=robot_id,
+        segmentation=seg,
+        source=media_type(request.headers.get("content-type")),
+    )
+    body = MapPublic.model_validate(map_public(info)).model_dump(mode="json")
+    return JSONResponse(
+        body, status_code=201, headers={**etag(info.version), "Location": f"/v1/maps/{info.id}"}
+    )
+
+
+@router.get("/maps", summary="List stored maps", response_model=MapListPublic, responses=responses(422))
+def list_maps(
+    store: StoreDep,
+    robot_id: str | None = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
+) -> dict[str, Any]:
+    """Maps by id, optionally only those of one robot/fleet."""
+    maps = store.list_maps(robot_id=robot_id, limit=limit, offset=offset)
+    return {"maps": [map_public(m) for m in maps], "limit": limit, "offset": offset}
+
+
+@router.get(
+    "/maps/{map_id:int}", summary="A stored map", response_model=MapPublic, responses=responses(404, 422)
+)
+def get_map(map_id: MapId, store: StoreDep, response: Response) -> dict[str, Any]:
+    info = store.get_map(map_id)
+    response.headers.update(etag(info.version))
+    return map_public(info)
+
+
+@router.get(
+    "/maps/{map_id:int}/image.png",
+    summary="The map picture",
+    response_class=Response,
+    responses={200: {"content": {"image/png": {}}}, **responses(404, 422)},
+)
+def get_image(
+    map_id: MapId,
+    store: StoreDep,
+    regions: bool = True,
+    labels: bool = True,
+    scale: Annotated[int | None, Query(ge=1, le=64)] = None,
+) -> Response:
+    """The map with its regions coloured and named (``regions=false``: the plain occupancy grid, one
+    image pixel per cell unless ``scale`` is given, which the page draws its polygons over)."""
+    lab = store.labelling(map_id)
+    seg = lab.segmentation
+    if regions:
+        pixel = parse_output_options([("frame", "pixel")])
+        fc = SHAPES.get((lab.segmentation_id, "pixel", None, False), lambda: shapes(seg, pixel))
+        pids = fc["regionmap"]["region_ids_by_label"]
+        # every label shows the stored region's name, or its stored id (not the picture's own numbering)
+        names = {
+            pids[r.label - 1]: r.name or f"#{r.region_id}"
+            for r in lab.regions
+            if pids[r.label - 1] is not None
+        }
+        png = polygons.render_png(seg, names=names, scale=scale, show_labels=labels)
+        return Response(bytes(png), media_type="image/png", headers=etag(lab.map.version))
+    plain = PLAIN_PICTURES.get(
+        (map_id, scale),
+        lambda: bytes(
+            polygons.render_png(
+                seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
+            )
+        ),
+    )
+    # the grid of a map never changes and map ids are never reused
+    return Response(
+        plain, media_type="image/png", headers={"Cache-Control": "public, max-age=86400, immutable"}
+    )
+
+
+@router.delete(
+    "/maps/{map_id:int}",
+    summary="Delete a map",
+    status_code=204,
+    dependencies=NEEDS_TOKEN,
+    responses=responses(401, 403, 404, 412, 422),
+)
+def delete_map(map_id: MapId, request: Request, store: StoreDep) -> Response:
+    """The map, its segmentations and its names; honours If-Match."""
+    store.delete_map(map_id, expected_version=if_match(request, store.get_map(map_id), required=False))
+    return Response(status_code=204)

@@ -1,0 +1,165 @@
+"""A stored map's labelling as the API answers it, and an edit of it carried through to the store.
+
+Between the routes and the store: the public form of a map, its regions as GeoJSON with
+their names, and :func:`apply_edit`, which carries the names onto a new segmentation
+(:mod:`segmentation.carryover`), stores it and reports what happened to every name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import polygons
+from segmentation import Segmentation
+from segmentation.carryover import Plan, Region, plan_regions
+
+from .caches import SHAPES
+from .params import parse_output_options
+from .store import CATEGORIES, Labelling, MapInfo, Store
+
+__all__ = ["map_public", "shapes", "labelling_fc", "apply_edit"]
+
+
+def map_public(info: MapInfo) -> dict[str, Any]:
+    """A stored map as ``MapPublic``: its metadata, the current method, and links."""
+    base = f"/v1/maps/{info.id}"
+    return {
+        "id": info.id,
+        "name": info.name,
+        "robot_id": info.robot_id,
+        "created_at": info.created_at,
+        "updated_at": info.updated_at,
+        "version": info.version,
+        "revision": info.revision,
+        "width": info.width,
+        "height": info.height,
+        "resolution": info.resolution,
+        "origin": list(info.origin),
+        "source": info.source,
+        "method": info.method,
+        "params": info.params,
+        "n_regions": info.n_regions,
+        "n_named": info.n_named,
+        "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png"},
+    }
+
+
+def shapes(seg: Segmentation, options: dict[str, Any]) -> dict[str, Any]:
+    """The polygons' FeatureCollection of ``seg``, shaped by the output ``options``."""
+    return polygons.to_feature_collection(
+        seg, frame=options["frame"], simplify_m=options["simplify_m"], convex_parts=options["convex_parts"]
+    )
+
+
+def _named_fc(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any]) -> dict[str, Any]:
+    """The polygons' FeatureCollection keyed by stored region ids, with names and categories."""
+    by_label = {r.label: r for r in regions}
+    pids = fc["regionmap"]["region_ids_by_label"]
+    label_of = {pid: label for label, pid in enumerate(pids, start=1) if pid is not None}
+    rid = {pid: by_label[label].region_id for pid, label in label_of.items()}
+    features = []
+    for f in fc["features"]:
+        props = dict(f["properties"])
+        if props.get("kind") == "region":
+            r = by_label[label_of[props["id"]]]
+            props.update(
+                id=r.region_id,
+                region_id=r.region_id,
+                name=r.name,
+                category=r.category,
+                neighbours=sorted(rid[n] for n in props.get("neighbours", [])),
+            )
+            features.append({**f, "id": f"region-{r.region_id}", "properties": props})
+        elif props.get("kind") == "passage":
+            a, b = sorted(rid[p] for p in props["regions"])
+            props["regions"] = [a, b]
+            features.append({**f, "id": f"passage-{a}-{b}", "properties": props})
+        else:
+            features.append(f)
+    info = dict(fc["regionmap"])
+    info["region_ids_by_label"] = [
+        by_label[lab].region_id if lab in by_label else None for lab in range(1, len(pids) + 1)
+    ]
+    info.update(meta, categories=list(CATEGORIES))
+    return {**fc, "features": features, "regionmap": info}
+
+
+def labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
+    """The map's regions with their stored ids, names and categories, as GeoJSON."""
+    key = (lab.segmentation_id, options["frame"], options["simplify_m"], options["convex_parts"])
+    fc = SHAPES.get(key, lambda: shapes(lab.segmentation, options))
+    meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
+    return _named_fc(fc, [r.as_region() for r in lab.regions], meta)
+
+
+def _report(plan: Plan) -> dict[str, Any]:
+    new_id = {r.label: r.region_id for r in plan.regions}
+    return {
+        "kept": [{"region_id": r.region_id, "name": r.name, "category": r.category} for r in plan.kept],
+        "moved": [
+            {
+                "name": a.name,
+                "category": a.category,
+                "from_region": a.region_id,
+                "to_region": b.region_id,
+                "overlap_of_old": round(m.of_old, 4),
+                "overlap_of_new": round(m.of_new, 4),
+            }
+            for a, b, m in plan.moved
+        ],
+        "dropped": [
+            {
+                "name": r.name,
+                "category": r.category,
+                "from_region": r.region_id,
+                "reason": d.reason,
+                "best_region": new_id.get(d.best) if d.best is not None else None,
+                "overlap_of_old": round(d.of_old, 4),
+                "overlap_of_new": round(d.of_new, 4),
+            }
+            for r, d in plan.dropped
+        ],
+    }
+
+
+def apply_edit(
+    store: Store,
+    lab: Labelling,
+    new: Segmentation,
+    *,
+    reason: str,
+    expected: int,
+    dry_run: bool = False,
+    options: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Carry the names onto ``new``, store it (unless a dry run), and answer the report (``EditPublic``)."""
+    old_regions = [r.as_region() for r in lab.regions]
+    plan = plan_regions(
+        old_regions, lab.segmentation.label_raster, new.label_raster, next_region_id=lab.map.next_region_id
+    )
+    old_ids = {r.region_id for r in old_regions}
+    created = [r.region_id for r in plan.regions if r.region_id not in old_ids]
+    if dry_run:
+        fc = shapes(new, options or parse_output_options([]))
+        meta = {
+            "map_id": lab.map.id,
+            "version": lab.map.version,
+            "revision": lab.map.revision,
+            "dry_run": True,
+        }
+        return {
+            "map": None,
+            "names": _report(plan),
+            "created": created,
+            "regions": _named_fc(fc, plan.regions, meta),
+        }
+    info = store.replace_segmentation(
+        lab.map.id,
+        expected_version=expected,
+        reason=reason,
+        segmentation=new,
+        regions=plan.regions,
+        next_region_id=plan.next_region_id,
+    )
+    return {"map": map_public(info), "names": _report(plan), "created": created}
