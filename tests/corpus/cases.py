@@ -48,7 +48,7 @@ class Case:
     """One request and the answer it must get.
 
     ``mentions`` are words the error ``detail`` must contain (case-insensitive);
-    ``expect`` names a check of a successful answer (see ``tests/test_corpus.py``):
+    ``expect`` names a check of a successful answer (see ``tests/service/test_corpus.py``):
     ``regions`` (at least one), ``empty`` (no region), ``one_region``, ``at_most_one``,
     ``png`` (a picture), or ``same_as:<case>`` (the same FeatureCollection as that case).
     """

@@ -22,7 +22,7 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient` is deprecated")
     from fastapi.testclient import TestClient
 
-SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 TOKEN = "s3cret-token-for-tests"
 
 

@@ -20,7 +20,7 @@ from segmentation.cellgraph import build_graph
 from segmentation.grid import image_rows
 from segmentation.metrics import score
 
-SAMPLES = Path(__file__).resolve().parent.parent / "sample_maps"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 
 
 def two_rooms() -> OccupancyGrid:

@@ -8,7 +8,7 @@ from pathlib import Path
 from service.params import LOAD_PARAMS, OUTPUT_PARAMS, method_params
 from service.settings import Settings
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
 
 

@@ -26,7 +26,7 @@ import pytest
 
 pytestmark = pytest.mark.e2e
 
-SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 NAMES = ["floorplan", "floorplan_clutter", "extreme", "island", "office_1000"]
 MAX_BODY = 48 << 20
 

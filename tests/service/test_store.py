@@ -28,7 +28,7 @@ from service.store import (
     encode_segmentation,
 )
 
-SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 PG_URL = os.environ.get("REGIONMAP_TEST_POSTGRES_URL")
 
 

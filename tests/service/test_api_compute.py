@@ -29,7 +29,7 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient` is deprecated")
     from fastapi.testclient import TestClient
 
-SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 GEOJSON = "application/geo+json"
 LIMITS = {"max_body_bytes": 4 << 20, "max_pixels": 1_100_000}
 PGM = "image/x-portable-graymap"

@@ -12,7 +12,7 @@ import pytest
 
 from segmentation import load_map
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "sample_maps"
 NAMES = ["floorplan", "floorplan_clutter", "extreme", "island", "office_1000"]
 
