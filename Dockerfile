@@ -16,11 +16,13 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin regionmap \
     && chown regionmap:regionmap /data
 
 WORKDIR /src
-# only what the service needs: the three packages without service/tools, and the metadata (.dockerignore)
+# only what the service needs: the three packages without service/tools, the sample maps (service/samples
+# links to sample_maps/) and the metadata (.dockerignore)
 COPY pyproject.toml README.md ./
 COPY segmentation ./segmentation
 COPY polygons ./polygons
 COPY service ./service
+COPY sample_maps ./sample_maps
 RUN python -m pip install . \
     && rm -rf /src/build /src/*.egg-info
 

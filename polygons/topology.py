@@ -47,14 +47,6 @@ class Passages:
     def __len__(self) -> int:
         return int(self.pairs.shape[0])
 
-    def neighbours(self) -> dict[int, list[int]]:
-        """Label value -> sorted labels of its adjacent regions (regions without any omitted)."""
-        out: dict[int, list[int]] = {}
-        for a, b in self.pairs.tolist():
-            out.setdefault(a, []).append(b)
-            out.setdefault(b, []).append(a)
-        return {k: sorted(v) for k, v in sorted(out.items())}
-
 
 def _edge_runs(raster: NDArray[np.integer], axis: int) -> tuple[NDArray[np.int64], ...]:
     """Runs of consecutive edges shared by two regions, between cells adjacent along ``axis``.

@@ -2,7 +2,7 @@
 
 Run from anywhere::
 
-    python sample_maps/generate.py            # writes sample_maps/ and service/samples/
+    python sample_maps/generate.py            # writes sample_maps/
     python sample_maps/generate.py --out DIR  # writes DIR only
 
 Every map is drawn on integer pixels with numpy slicing (and one seeded
@@ -23,7 +23,6 @@ nav_msgs/OccupancyGrid); the images are flipped once, when written.
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -37,7 +36,6 @@ FREE_PX, OCCUPIED_PX, UNKNOWN_PX = 254, 0, 205
 WALL = 3  # px = 0.15 m
 DOOR = 18  # px = 0.9 m
 HERE = Path(__file__).resolve().parent
-PACKAGE_SAMPLES = HERE.parent / "service" / "samples"
 
 
 class Plan:
@@ -265,17 +263,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--out", type=Path, default=None,
-        help="output folder (default: sample_maps/, plus a copy of the maps in service/samples/)",
+        help="output folder (default: sample_maps/, which the package ships as service/samples)",
     )
     args = parser.parse_args(argv)
     out = args.out or HERE
     written = write_all(out)
-    if args.out is None:
-        # the installed package ships the maps (not the ground truth) for `regionmap serve --sample`
-        PACKAGE_SAMPLES.mkdir(parents=True, exist_ok=True)
-        for path in written:
-            if not path.name.endswith("_gt.png"):
-                shutil.copyfile(path, PACKAGE_SAMPLES / path.name)
     for path in written:
         print(path)
     return 0

@@ -3,7 +3,7 @@
 Pure functions over two label rasters of the same grid (``index + 1`` per cell,
 ``NO_REGION = 0`` where no region is, the convention of ``segmentation.grid``).
 
-The rule (issue 6): each named old region's name moves to the new region that
+The rule: each named old region's name moves to the new region that
 overlaps it most, and only if that overlap is more than half of the old region or
 more than half of the new one. When two names want the same new region, the larger
 overlap wins (ties: the lower old label) and the other name is dropped, so a region

@@ -21,7 +21,7 @@ from .errors import ParameterError
 from .labels import components
 from .result import Tree
 
-__all__ = ["CUT_EPS", "spanning_forest", "cut", "recut_region"]
+__all__ = ["CUT_EPS", "spanning_forest", "cut"]
 
 CUT_EPS = 1e-9
 
@@ -86,14 +86,3 @@ def cut(tree: Tree, threshold: float) -> NDArray[np.int64]:
     keep = tree.weights >= threshold - CUT_EPS
     e = tree.edges[keep]
     return components(tree.n_nodes, e[:, 0], e[:, 1])
-
-
-def recut_region(tree: Tree, labels: NDArray[np.int64], region: int, threshold: float) -> NDArray[np.int64]:
-    """Split one region further at a higher ``threshold`` while the others stay (Fig. 7b)."""
-    labels = np.asarray(labels, np.int64)
-    if region not in set(np.unique(labels).tolist()):
-        raise ParameterError(f"region {region} does not exist; regions are 0..{int(labels.max())}")
-    a, b = tree.edges[:, 0], tree.edges[:, 1]
-    inside = (labels[a] == region) & (labels[b] == region)
-    keep = (labels[a] == labels[b]) & (~inside | (tree.weights >= threshold - CUT_EPS))
-    return components(tree.n_nodes, a[keep], b[keep])

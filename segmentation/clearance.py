@@ -8,8 +8,10 @@ edge of two cells is small at a door and large inside a room. Here
   (the widest point a path from x to y can cross, half the passage width);
 * ``peak(x)`` is the largest clearance inside cell x.
 
-The Chow-Liu tree is the maximum spanning tree of ``bottleneck + mi_weight * I(x, y)``
-(MI breaks ties among links of equal clearance). The cut (:func:`persistence_cut`)
+The link weight is the bottleneck (plus ``mi_weight * I(x, y)`` when that weight is not
+0). The Chow-Liu tree is the maximum spanning tree of the weights ranked with
+``peak_weight`` times the larger peak of the two cells added, so among links of about the
+same clearance the one towards the roomier cell wins. The cut (:func:`persistence_cut`)
 then walks the tree edges from the widest down, as a watershed floods a distance
 map, and keeps a passage as a door (cuts it) when it is narrower than
 ``door_max_m / 2`` *and* narrower than ``threshold`` times the peak clearance of
@@ -28,6 +30,7 @@ from .errors import ParameterError
 from .labels import components
 from .quadtree import Quadtree
 from .result import Tree
+from .unionfind import UnionFind
 
 __all__ = ["ClearanceMap", "clearance", "bottlenecks", "peaks", "persistence_cut", "absorb_clutter"]
 
@@ -46,10 +49,8 @@ class ClearanceMap:
 def clearance(free: NDArray[np.bool_], resolution: float, *, finest: int = 1) -> ClearanceMap:
     """Euclidean distance (metres) from every free cell to the nearest non-free cell.
 
-    OpenCV's 5x5-mask distance transform: within 2 % of the exact Euclidean distance
-    and measured to give the same segmentation on the benchmark as the exact one.
-    (Computing it on 2x2 blocks instead took a quarter of the time but cost 0.3 to
-    0.4 points of precision.)
+    OpenCV's 5x5-mask distance transform: within 2 % of the exact Euclidean distance,
+    which gives the same segmentation on the benchmark as the exact one.
     """
     h, w = -(-free.shape[0] // finest) * finest, -(-free.shape[1] // finest) * finest
     padded = np.zeros((h + 2, w + 2), np.uint8)  # the edge of the map counts as an obstacle
@@ -143,24 +144,15 @@ def persistence_cut(
     if not 0.0 < threshold <= 1.0:
         raise ParameterError(f"threshold must be a clearance ratio in (0, 1], got {threshold!r}")
     n = tree.n_nodes
-    parent = list(range(n))
-    top = peak.astype(np.float64).tolist()
+    uf = UnionFind(n)
+    top = peak.astype(np.float64).tolist()  # the peak clearance of each root's side
     half = door_max_m / 2.0
     keep = np.zeros(len(tree.weights), bool)
-
-    def find(x: int) -> int:
-        root = x
-        while parent[root] != root:
-            root = parent[root]
-        while parent[x] != root:
-            parent[x], x = root, parent[x]
-        return root
-
     for e, ((a, b), w) in enumerate(zip(tree.edges.tolist(), tree.weights.tolist(), strict=True)):
-        ra, rb = find(a), find(b)
+        ra, rb = uf.find(a), uf.find(b)
         if w < half and w < threshold * min(top[ra], top[rb]):
             continue
-        parent[rb] = ra
+        uf.union(ra, rb)
         top[ra] = max(top[ra], top[rb])
         keep[e] = True
     kept = tree.edges[keep]

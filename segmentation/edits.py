@@ -31,6 +31,7 @@ from .labels import canonical_labels, components
 from .noise import merge_small_regions
 from .raster import fill_free
 from .result import Segmentation
+from .unionfind import UnionFind
 
 __all__ = ["merge_regions", "split_region"]
 
@@ -90,30 +91,23 @@ def _inside(
     return leaves, np.stack([a[keep], b[keep]], axis=1), seg.tree.weights[keep]
 
 
-class _UnionFind:
+class _Parts(UnionFind):
     """Union-find over parts that knows which roots are large (the anchors of a split)."""
 
     def __init__(self, area: NDArray[np.float64], min_area: float) -> None:
-        self.parent = np.arange(len(area))
-        self.area = area.astype(np.float64).copy()
+        super().__init__(len(area))
+        self.area = area.astype(np.float64).tolist()
         self.min_area = min_area
 
-    def find(self, x: int) -> int:
-        p = self.parent
-        while p[x] != x:
-            p[x] = p[p[x]]
-            x = int(p[x])
-        return x
-
     def large(self, root: int) -> bool:
-        return bool(self.area[root] >= self.min_area)
+        return self.area[root] >= self.min_area
 
     def union(self, a: int, b: int) -> None:
-        self.parent[b] = a
+        super().union(a, b)
         self.area[a] += self.area[b]
 
     def labels(self) -> NDArray[np.int64]:
-        return canonical_labels(np.array([self.find(x) for x in range(len(self.parent))], np.int64))
+        return canonical_labels(self.roots())
 
 
 def _descending(weights: NDArray[np.float64]) -> NDArray[np.int64]:
@@ -129,7 +123,7 @@ def _weakest_links(
     Runs backwards, Kruskal-like: adding the edges heaviest first, the last state that
     still has two large parts is the first one reached by removing the lightest edges.
     """
-    uf = _UnionFind(area, min_area)
+    uf = _Parts(area, min_area)
     big = int(np.count_nonzero(area >= min_area))
     order = _descending(weights)
     best = 0 if big >= 2 else -1  # number of edges present in the chosen state
@@ -156,7 +150,7 @@ def _absorb(
 ) -> NDArray[np.int64]:
     """Join the small parts to a large one along the strongest tree links, never two large parts."""
     n = int(part.max()) + 1
-    uf = _UnionFind(np.bincount(part, weights=area, minlength=n).astype(np.float64), min_area)
+    uf = _Parts(np.bincount(part, weights=area, minlength=n).astype(np.float64), min_area)
     for e in _descending(weights).tolist():
         a, b = uf.find(int(part[edges[e, 0]])), uf.find(int(part[edges[e, 1]]))
         if a != b and not (uf.large(a) and uf.large(b)):

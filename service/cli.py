@@ -27,6 +27,7 @@ from .params import (
     parse_options,
 )
 from .settings import Settings, SettingsError
+from .upload import map_form
 
 __all__ = ["main", "build_parser"]
 
@@ -172,7 +173,6 @@ def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120
     import urllib.error
     import urllib.parse
     import urllib.request
-    import uuid
 
     headers = {"Authorization": f"Bearer {token}"} if token else {}
     deadline = time.monotonic() + wait_s
@@ -192,17 +192,10 @@ def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120
                 if m.get("name") == SAMPLE_NAME:
                     return f"the sample map is stored as map {m['id']}: open {base}/"
         yaml_path, image_path = sample_files()
-        boundary = uuid.uuid4().hex
-        body = b""
-        for part, path, ctype in (("yaml", yaml_path, "application/yaml"),
-                                  ("image", image_path, "image/x-portable-graymap")):
-            head = (f"--{boundary}\r\nContent-Disposition: form-data; name=\"{part}\"; "
-                    f"filename=\"{path.name}\"\r\nContent-Type: {ctype}\r\n\r\n")
-            body += head.encode() + path.read_bytes() + b"\r\n"
-        body += f"--{boundary}--\r\n".encode()
+        body, content_type = map_form(yaml_path.read_bytes(), image_path.read_bytes(), name=yaml_path.stem)
         request = urllib.request.Request(
             f"{base}/v1/maps?name={urllib.parse.quote(SAMPLE_NAME)}", data=body, method="POST",
-            headers={"Content-Type": f"multipart/form-data; boundary={boundary}", **headers})
+            headers={"Content-Type": content_type, **headers})
         with urllib.request.urlopen(request, timeout=60) as r:
             stored = json.load(r)
         regions = stored.get("n_regions", "?")

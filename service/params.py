@@ -36,8 +36,8 @@ OUTPUT_PARAMS: tuple[Param, ...] = (
           "map frame (the YAML's origin and resolution applied, as RViz shows it), pixel = image pixels "
           "(x right, y down, top-left corner 0,0)", choices=("map", "pixel")),
     Param("simplify_m", kind=float, default=None, description="simplify region outlines by this tolerance "
-          "(Douglas-Peucker); unset keeps the exact cell boundaries", unit="m", minimum=0.0, maximum=1e6,
-          nullable=True),
+          "(Visvalingam-Whyatt, shared boundaries once); unset keeps the exact cell boundaries", unit="m",
+          minimum=0.0, maximum=1e6, nullable=True),
     Param("convex_parts", kind=bool, default=False, description="also give each region's convex parts "
           "(rectangles), as properties.convex_parts (a MultiPolygon)"),
 )

@@ -47,9 +47,11 @@ class Settings:
         Address-space limit of each worker process (RLIMIT_AS), so that one map cannot
         take the machine's memory; a map that needs more gets 413. 0 = no limit.
     database_url : str or None
-        SQLAlchemy URL, reserved for stored results; validated, not used yet.
+        SQLAlchemy URL of the map store (None: ``sqlite:///regionmap.db`` in the working
+        directory, opened on the first /v1/maps request).
     api_token : str or None
-        When set, /v1 routes need ``Authorization: Bearer <token>``.
+        When set, the routes that compute or write (POST, PATCH, DELETE) need
+        ``Authorization: Bearer <token>``; reads stay open.
     """
 
     host: str = "127.0.0.1"

@@ -209,10 +209,6 @@ class MapInfo:
     n_named: int
     next_region_id: int
 
-    @property
-    def etag(self) -> str:
-        return f'"{self.version}"'
-
 
 @dataclass(frozen=True)
 class RegionInfo:

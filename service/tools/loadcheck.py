@@ -22,14 +22,17 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from ..upload import map_form
+
 __all__ = ["SAMPLE_NAMES", "check_answer", "main"]
 
 SAMPLE_NAMES = ("floorplan", "floorplan_clutter", "extreme", "island", "office_1000")
 
 
-def _files(folder: Path, name: str) -> dict[str, tuple[str, bytes, str]]:
-    return {"yaml": (f"{name}.yaml", (folder / f"{name}.yaml").read_bytes(), "application/yaml"),
-            "image": (f"{name}.pgm", (folder / f"{name}.pgm").read_bytes(), "image/x-portable-graymap")}
+def _post(client: Any, url: str, folder: Path, name: str) -> Any:
+    yaml_text, image = (folder / f"{name}.yaml").read_bytes(), (folder / f"{name}.pgm").read_bytes()
+    body, content_type = map_form(yaml_text, image, name=name)
+    return client.post(url, content=body, headers={"content-type": content_type})
 
 
 def check_answer(status: int, content_type: str, fc: Any) -> list[str]:
@@ -74,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     with httpx.Client(timeout=args.timeout) as client:
         if args.check:
             for name in SAMPLE_NAMES:
-                r = client.post(url, files=_files(folder, name))
+                r = _post(client, url, folder, name)
                 body = r.json() if r.headers.get("content-type", "").endswith("json") else r.text[:200]
                 problems = check_answer(r.status_code, r.headers.get("content-type", ""), body)
                 n = body.get("regionmap", {}).get("n_regions") if isinstance(body, dict) else None
@@ -84,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
 
         def once(name: str) -> float:
             t0 = time.perf_counter()
-            r = client.post(url, files=_files(folder, name))
+            r = _post(client, url, folder, name)
             r.raise_for_status()
             return time.perf_counter() - t0
 

@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from ..upload import map_form
+
 __all__ = ["Payload", "Server", "load_payloads", "heavy_map", "main"]
 
 HOST = "127.0.0.1"
@@ -71,12 +73,8 @@ class Payload:
 
 
 def _multipart(name: str, yaml_text: bytes, image: bytes) -> Payload:
-    boundary = f"regionmap-{name}"
-    parts = [(f'form-data; name="yaml"; filename="{name}.yaml"', "application/yaml", yaml_text),
-             (f'form-data; name="image"; filename="{name}.pgm"', "image/x-portable-graymap", image)]
-    body = b"".join(f"--{boundary}\r\nContent-Disposition: {disp}\r\nContent-Type: {ctype}\r\n\r\n".encode()
-                    + data + b"\r\n" for disp, ctype, data in parts) + f"--{boundary}--\r\n".encode()
-    return Payload(f"sample/{name}", body, f"multipart/form-data; boundary={boundary}")
+    body, content_type = map_form(yaml_text, image, name=name, boundary=f"regionmap-{name}")
+    return Payload(f"sample/{name}", body, content_type)
 
 
 def load_payloads(benchmark_dir: Path | None) -> list[Payload]:
@@ -484,7 +482,7 @@ async def time_limit(url: str, heavy: Payload, payloads: list[Payload]) -> dict[
 
 # ---------------------------------------------------------------------------------------------
 def verdict(report: dict[str, Any]) -> list[str]:
-    """What failed of the issue's expectations (empty when all hold)."""
+    """The expectations the report fails (empty when all hold)."""
     bad = []
     s = report["load"]["summary"]
     if s["errors"]:

@@ -61,7 +61,6 @@ def test_interrupted_contact_is_a_multilinestring_and_corner_contact_is_no_passa
     p = passages(raster, grid_for(raster))
     assert p.pairs.tolist() == [[1, 2]]  # 2 and 3 touch only at a corner
     assert p.geoms[0].geom_type == "MultiLineString" and len(p.geoms[0].geoms) == 2
-    assert p.neighbours() == {1: [2], 2: [1]}
 
 
 def test_l_shaped_contact_merges_into_one_line():
@@ -76,17 +75,16 @@ def test_l_shaped_contact_merges_into_one_line():
     assert line.geom_type == "LineString" and line.length == 4
 
 
-def test_neighbours_of_three_regions():
+def test_pairs_of_three_regions():
     raster = np.array([[1, 1, 2, 2], [3, 3, 3, 0]])
     p = passages(raster, grid_for(raster))
     assert p.pairs.tolist() == [[1, 2], [1, 3], [2, 3]]
-    assert p.neighbours() == {1: [2, 3], 2: [1, 3], 3: [1, 2]}
 
 
 def test_no_regions_no_passages():
     raster = np.zeros((3, 3), dtype=np.int32)
     p = passages(raster, grid_for(raster))
-    assert len(p) == 0 and p.pairs.shape == (0, 2) and p.neighbours() == {}
+    assert len(p) == 0 and p.pairs.shape == (0, 2)
 
 
 @settings(max_examples=150, deadline=None)

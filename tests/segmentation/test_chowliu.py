@@ -5,7 +5,7 @@ import pytest
 import scipy.sparse as sp
 
 from segmentation import ParameterError
-from segmentation.chowliu import cut, recut_region, spanning_forest
+from segmentation.chowliu import cut, spanning_forest
 from segmentation.labels import canonical_labels
 from segmentation.noise import merge_small_regions
 
@@ -42,15 +42,9 @@ def test_cut_equals_components_of_heavy_edges(threshold, expected):
     assert cut(spanning_forest(NI, NJ, NW, 7), threshold).tolist() == expected
 
 
-def test_recut_one_region_only():
-    t = spanning_forest(NI, NJ, NW, 7)
-    base = cut(t, 0.0)
-    again = recut_region(t, base, 0, 2.6)
-    assert again.tolist() == [0, 0, 1, 2, 3, 4, 4]  # region 1 (nodes 5, 6) untouched
-    with pytest.raises(ParameterError, match="region 9 does not exist"):
-        recut_region(t, base, 9, 1.0)
+def test_cut_needs_a_finite_threshold():
     with pytest.raises(ParameterError, match="finite"):
-        cut(t, float("nan"))
+        cut(spanning_forest(NI, NJ, NW, 7), float("nan"))
 
 
 def test_canonical_labels_order_by_first_node():

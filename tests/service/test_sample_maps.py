@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib.util
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -36,11 +38,25 @@ def test_regenerating_gives_identical_bytes(tmp_path: Path) -> None:
         assert same, f"{path.name} differs from the committed file: rerun sample_maps/generate.py"
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_package_copy_matches(name: str) -> None:
-    for suffix in (".yaml", ".pgm"):
-        packaged = ROOT / "service" / "samples" / f"{name}{suffix}"
-        assert packaged.read_bytes() == (SAMPLES / f"{name}{suffix}").read_bytes()
+def test_the_package_links_to_the_one_copy() -> None:
+    link = ROOT / "service" / "samples"
+    assert link.is_symlink() and link.resolve() == SAMPLES
+
+
+def test_a_build_without_the_tools_ships_the_maps(tmp_path: Path) -> None:
+    # as the container image builds it (no service/tools); `regionmap serve --sample` reads the maps there
+    src, lib = tmp_path / "src", tmp_path / "lib"
+    skip = shutil.ignore_patterns("__pycache__", "tools")
+    for part in ("segmentation", "polygons", "service", "sample_maps"):
+        shutil.copytree(ROOT / part, src / part, symlinks=True, ignore=skip)
+    for part in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / part, src / part)
+    code = "import setuptools; setuptools.setup()"
+    build = [sys.executable, "-c", code, "-q", "build_py", "--build-lib", str(lib)]
+    subprocess.run(build, cwd=src, check=True, capture_output=True)
+    shipped = sorted(p.name for p in (lib / "service" / "samples").iterdir())
+    assert shipped == sorted(f"{n}{s}" for n in NAMES for s in (".yaml", ".pgm"))
+    assert not (lib / "service" / "samples").is_symlink() and not (lib / "service" / "tools").exists()
 
 
 @pytest.mark.parametrize(

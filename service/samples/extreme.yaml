@@ -1,7 +1,0 @@
-image: extreme.pgm
-mode: trinary
-resolution: 0.05
-origin: [-1.0, -8.5, 0.0]
-negate: 0
-occupied_thresh: 0.65
-free_thresh: 0.196

@@ -1,7 +1,0 @@
-image: office_1000.pgm
-mode: trinary
-resolution: 0.05
-origin: [-25.0, -25.0, 0.0]
-negate: 0
-occupied_thresh: 0.65
-free_thresh: 0.196
