@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# What the store, browser and durability tests need beyond the Python packages:
-# a PostgreSQL server on loopback and Debian's Chromium, plus psycopg and Playwright (Python).
+# What the store, browser, durability and GDAL tests need beyond the Python packages:
+# a PostgreSQL server on loopback, Debian's Chromium and gdal-bin (ogrinfo, ogr2ogr), plus psycopg
+# and Playwright (Python).
 #
 # Used as   eval "$(bash .ci/extras.sh)"   : everything is logged to stderr, and stdout is
 # only the export line(s) for the tests (REGIONMAP_TEST_POSTGRES_URL, REGIONMAP_TEST_CHROMIUM).
@@ -12,6 +13,7 @@ export DEBIAN_FRONTEND=noninteractive
 pg_bin() { ls -d /usr/lib/postgresql/*/bin 2>/dev/null | sort -V | tail -n 1; }
 need=()
 command -v chromium >/dev/null 2>&1 || need+=(chromium)
+command -v ogrinfo >/dev/null 2>&1 || need+=(gdal-bin)
 [ -n "$(pg_bin)" ] && [ -x "$(pg_bin)/initdb" ] || need+=(postgresql)
 if [ "${#need[@]}" -gt 0 ]; then
   echo "extras: apt-get install ${need[*]}"

@@ -108,7 +108,8 @@ def check_names(names: Mapping[int, str] | None, ids: NDArray[np.int64]) -> dict
         raise ParameterError(f"names must map region ids to strings, got {type(names).__name__}")
     unknown = sorted(set(names) - set(ids.tolist()), key=str)
     if unknown:
-        raise ParameterError(f"names given for unknown region ids {unknown}; ids are 1..{ids.size}")
+        known = sorted(ids.tolist())
+        raise ParameterError(f"names given for unknown region ids {unknown}; the ids are {known}")
     bad = {k: v for k, v in names.items() if not isinstance(v, str)}
     if bad:
         raise ParameterError(f"region names must be strings, got {bad!r}")

@@ -49,19 +49,13 @@ def _geometry_dicts(geoms: NDArray[np.object_], decimals: int) -> list[dict[str,
 
 def _region_features(
     shapes: RegionShapes,
-    links: Passages,
     *,
     scale: float,
     decimals: int,
     names: dict[int, str],
     n_cells: NDArray[np.int64] | None,
 ) -> list[dict[str, Any]]:
-    """One Feature per region, in id order."""
-    lut = shapes.id_lut
-    neighbours: dict[int, list[int]] = {}
-    for a, b in lut[links.pairs].tolist() if len(links) else []:
-        neighbours.setdefault(a, []).append(b)
-        neighbours.setdefault(b, []).append(a)
+    """One Feature per region, in id order; its Feature ``id`` is the region id."""
     geometries = _geometry_dicts(shapes.geoms, decimals)
     parts = _geometry_dicts(shapes.convex_parts, decimals) if shapes.convex_parts is not None else None
     areas = shapely.area(shapes.geoms) * scale**2
@@ -77,10 +71,10 @@ def _region_features(
             "name": names.get(rid),
             "area_m2": round(float(areas[i]), 2 * decimals),
             "perimeter_m": round(float(perimeters[i]), decimals),
-            "centroid": centroids[i].tolist(),
-            "label_point": points[i].tolist(),
-            "bbox": bounds[i].tolist(),
-            "neighbours": sorted(neighbours.get(rid, [])),
+            "centroid_x": float(centroids[i, 0]),
+            "centroid_y": float(centroids[i, 1]),
+            "label_x": float(points[i, 0]),
+            "label_y": float(points[i, 1]),
             "n_cells": None if n_cells is None else int(n_cells[shapes.labels[i]]),
             "n_pixels": int(shapes.n_pixels[i]),
             "n_parts": int(shapes.n_parts[i]),
@@ -88,14 +82,13 @@ def _region_features(
         }
         if parts is not None:
             props["convex_parts"] = parts[i]
-        features.append(
-            {"type": "Feature", "id": f"region-{rid}", "geometry": geometries[i], "properties": props}
-        )
+        feature = {"type": "Feature", "id": rid, "bbox": bounds[i].tolist(), "geometry": geometries[i]}
+        features.append({**feature, "properties": props})
     return features
 
 
 def _passage_features(links: Passages, lut: NDArray[np.int64], decimals: int) -> list[dict[str, Any]]:
-    """One Feature per pair of adjacent regions, sorted by their ids."""
+    """One Feature per pair of adjacent regions, sorted by their ids (no Feature id: a passage is a pair)."""
     if len(links) == 0:
         return []
     ids = np.sort(lut[links.pairs], axis=1)
@@ -104,10 +97,9 @@ def _passage_features(links: Passages, lut: NDArray[np.int64], decimals: int) ->
     features = []
     for k, i in enumerate(order.tolist()):
         a, b = ids[i].tolist()
-        props = {"kind": "passage", "regions": [a, b], "length_m": round(float(links.lengths_m[i]), decimals)}
-        features.append(
-            {"type": "Feature", "id": f"passage-{a}-{b}", "geometry": geometries[k], "properties": props}
-        )
+        length = round(float(links.lengths_m[i]), decimals)
+        props = {"kind": "passage", "region_a": a, "region_b": b, "length_m": length}
+        features.append({"type": "Feature", "geometry": geometries[k], "properties": props})
     return features
 
 
@@ -156,13 +148,16 @@ def to_feature_collection(
     dict
         ``{"type": "FeatureCollection", "features": [...], "regionmap": {...}}``. Region
         features first (``properties.kind == "region"``, id order), then passages
-        (``"passage"``). Region properties: ``id`` (1..R by decreasing area, then lowest y,
-        then x of the label point in grid coordinates), ``name``, ``area_m2``,
-        ``perimeter_m``, ``centroid``, ``label_point`` (inside the region), ``bbox``
-        (``[minx, miny, maxx, maxy]``), ``neighbours`` (ids), ``n_cells`` (quadtree leaves,
-        null without a Segmentation), ``n_pixels``, ``n_parts``, ``disconnected``.
-        ``regionmap.region_ids_by_label[i]`` is the id of segmentation region ``i`` (null
-        when empty).
+        (``"passage"``). A region's Feature ``id`` and ``properties.id`` are its region id
+        (``Segmentation.region_ids``; for a bare raster, the raster value), and its
+        Feature ``bbox`` is ``[minx, miny, maxx, maxy]``. Region properties: ``id``,
+        ``name``, ``area_m2``, ``perimeter_m``, ``centroid_x``, ``centroid_y``,
+        ``label_x``, ``label_y`` (a point inside the region), ``n_cells`` (quadtree
+        leaves, null without a Segmentation), ``n_pixels``, ``n_parts``,
+        ``disconnected``. A passage has ``region_a < region_b`` (the ids of the two
+        regions it joins) and ``length_m``, and no Feature id. Every property is a
+        scalar, so GIS readers (GDAL's GeoJSON driver, GeoPackage) read them as typed
+        columns.
 
     Notes
     -----
@@ -172,20 +167,23 @@ def to_feature_collection(
     raster, grid, seg = resolve_source(source, grid)
     scale = metres_per_unit(grid, frame)
     places = _decimals(grid, frame, decimals)
-    shapes = region_shapes(raster, grid, frame=frame, simplify_m=simplify_m, convex_parts=convex_parts)
+    shapes = region_shapes(
+        raster,
+        grid,
+        frame=frame,
+        simplify_m=simplify_m,
+        convex_parts=convex_parts,
+        region_ids=seg.region_ids if seg is not None else None,
+    )
     links = passages(raster, grid, frame=frame)
-    n_labels = int(seg.n_regions) if seg is not None else int(raster.max(initial=0))
-    lut = np.zeros(max(n_labels, int(shapes.labels.max(initial=0))) + 1, dtype=np.int64)
-    lut[shapes.labels] = shapes.ids
     features = _region_features(
         shapes,
-        links,
         scale=scale,
         decimals=places,
         names=check_names(names, shapes.ids),
         n_cells=_leaf_counts(seg),
     )
-    features += _passage_features(links, lut, places)
+    features += _passage_features(links, shapes.id_lut, places)
     ox, oy, yaw = grid.origin
     meta = {
         "frame": frame,
@@ -200,6 +198,5 @@ def to_feature_collection(
         "simplify_m": shapes.simplify_m,
         "simplify_m_requested": simplify_m,
         "n_regions": len(shapes),
-        "region_ids_by_label": [int(v) or None for v in lut[1 : n_labels + 1].tolist()],
     }
     return {"type": "FeatureCollection", "features": features, FOREIGN_MEMBER: meta}

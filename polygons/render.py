@@ -54,7 +54,7 @@ def _shades(grid: OccupancyGrid) -> NDArray[np.uint8]:
 
 
 def _colours(n: int, pairs: NDArray[np.int64]) -> NDArray[np.uint8]:
-    """Palette colour per id 1..n (row 0 unused): greedy colouring of the adjacency in id order."""
+    """Palette colour per place 1..n in id order (row 0 unused): greedy colouring of the adjacency."""
     adjacent: list[set[int]] = [set() for _ in range(n + 1)]
     for a, b in pairs.tolist():
         adjacent[a].add(b)
@@ -196,14 +196,17 @@ def render_png(
         PNG of ``(height * scale, width * scale)`` pixels, BGR, top row = top of the map.
         The same input gives the same bytes.
     """
-    raster, grid, _ = resolve_source(source, grid)
+    raster, grid, seg = resolve_source(source, grid)
     factor = _auto_scale(grid, scale)
-    shapes = region_shapes(raster, grid, frame="pixel")
+    region_ids = seg.region_ids if seg is not None else None
+    shapes = region_shapes(raster, grid, frame="pixel", region_ids=region_ids)
     names = check_names(names, shapes.ids)
     links = passages(raster, grid, frame="pixel")
-    lut = shapes.id_lut
-    colours = _colours(len(shapes), lut[links.pairs] if len(links) else np.zeros((0, 2), np.int64))
-    ids = lut.astype(np.int32)[image_rows(raster)]
+    # colours go by each region's place in id order (1..R), so they do not depend on how large ids grow
+    place = np.zeros(int(shapes.labels.max(initial=0)) + 1, dtype=np.int64)
+    place[shapes.labels] = np.arange(1, len(shapes) + 1)
+    colours = _colours(len(shapes), place[links.pairs] if len(links) else np.zeros((0, 2), np.int64))
+    ids = place.astype(np.int32)[image_rows(raster)]
     img = _fill(ids, _shades(grid), colours)
     if factor > 1:
         img = np.asarray(

@@ -4,9 +4,8 @@ All geometry is built in grid coordinates (cell ``[r, c]`` covers ``[c, c + 1] x
 see ``segmentation.grid``) and transformed to the requested frame at the end, so every
 vertex of an unsimplified shape is an exact cell corner.
 
-Region ids are stable and deterministic: regions are ordered by decreasing area (cells),
-then by the lowest ``y``, then ``x`` of their label point in grid coordinates, and
-numbered ``1..R``. They do not depend on the frame nor on the simplification.
+Regions are identified by the ids of the segmentation (``Segmentation.region_ids``), or,
+for a bare label raster, by their raster values; shapes come in id order.
 """
 
 from __future__ import annotations
@@ -54,7 +53,7 @@ class RegionShapes:
     Attributes
     ----------
     ids : ndarray of int64, shape (R,)
-        ``1..R``.
+        Region id of each region, ascending.
     labels : ndarray of int64, shape (R,)
         Label-raster value (segmentation region index + 1) of each region.
     geoms : ndarray of object, shape (R,)
@@ -163,6 +162,14 @@ def _simplify(
     return geoms, 0.0
 
 
+def _ids_of(labels: NDArray[np.int64], region_ids: NDArray[np.integer]) -> NDArray[np.int64]:
+    """The id of each raster value in ``labels`` by ``region_ids`` (id of value k + 1)."""
+    ids = np.asarray(region_ids, dtype=np.int64)
+    if labels.size and int(labels.max()) > ids.size:
+        raise ParameterError(f"region_ids has {ids.size} ids but the raster has label {int(labels.max())}")
+    return ids[labels - 1]
+
+
 def region_shapes(
     label_raster: NDArray[np.integer],
     grid: OccupancyGrid,
@@ -171,6 +178,7 @@ def region_shapes(
     simplify_m: float | None = None,
     convex_parts: bool = False,
     simplify_boundary: bool = True,
+    region_ids: NDArray[np.integer] | None = None,
 ) -> RegionShapes:
     """Exact (or coverage-simplified) polygons of every region of a label raster.
 
@@ -198,6 +206,9 @@ def region_shapes(
     simplify_boundary : bool, keyword-only
         Simplify the outer boundary of the coverage (walls, unknown space) as well as the
         boundaries between regions.
+    region_ids : ndarray of int, shape (n_labels,), optional, keyword-only
+        Id of the region of raster value ``k + 1`` (``Segmentation.region_ids``); by
+        default a region's id is its raster value.
 
     Returns
     -------
@@ -206,23 +217,19 @@ def region_shapes(
     Raises
     ------
     ParameterError
-        Unknown frame, negative or non-finite ``simplify_m``, raster of the wrong shape.
+        Unknown frame, negative or non-finite ``simplify_m``, raster of the wrong shape, or
+        ``region_ids`` without an id for some raster value.
     """
     raster = check_raster(label_raster, grid)
     grid.affine(frame)  # validates the frame name before any work
     if simplify_m is not None and (not math.isfinite(simplify_m) or simplify_m < 0):
         raise ParameterError(f"simplify_m must be a finite number >= 0 metres or None, got {simplify_m!r}")
     labels, geoms, n_parts = assemble_polygons(trace_rings(raster))
+    ids = labels.astype(np.int64) if region_ids is None else _ids_of(labels, region_ids)
+    order = np.argsort(ids, kind="stable")
+    ids, labels, geoms, n_parts = ids[order], labels[order], geoms[order], n_parts[order]
     n_pixels = np.rint(shapely.area(geoms)).astype(np.int64)
     points = _label_points(geoms)
-    order = np.lexsort((points[:, 0], points[:, 1], -n_pixels))
-    labels, geoms, n_parts, n_pixels, points = (
-        labels[order],
-        geoms[order],
-        n_parts[order],
-        n_pixels[order],
-        points[order],
-    )
     applied = None
     if simplify_m:
         geoms, tol = _simplify(geoms, simplify_m / grid.resolution, simplify_boundary)
@@ -234,7 +241,7 @@ def region_shapes(
         parts = to_frame(_convex_parts(rectangles(raster), labels), grid, frame)
     to_pts = to_frame(shapely.points(points), grid, frame)
     return RegionShapes(
-        ids=np.arange(1, labels.size + 1, dtype=np.int64),
+        ids=ids,
         labels=labels,
         geoms=to_frame(geoms, grid, frame),
         n_parts=n_parts,

@@ -26,7 +26,18 @@ from .grid import NO_REGION
 
 _DENSE_BINS = 1 << 24  # up to 16 M (old, new) label pairs are counted with one bincount
 
-__all__ = ["Overlap", "Move", "Drop", "CarryOver", "overlaps", "carry_over", "Region", "Plan", "plan_regions"]
+__all__ = [
+    "Overlap",
+    "Move",
+    "Drop",
+    "CarryOver",
+    "overlaps",
+    "carry_over",
+    "carry_ids",
+    "Region",
+    "Plan",
+    "plan_regions",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -243,19 +254,69 @@ class Plan:
     dropped: tuple[tuple[Region, Drop], ...]
 
 
+def carry_ids(
+    old_ids: NDArray[np.int64],
+    old: NDArray[np.integer],
+    new: NDArray[np.integer],
+    *,
+    next_region_id: int,
+    n_regions: int | None = None,
+    overlap: Overlap | None = None,
+) -> NDArray[np.int64]:
+    """The ids of a new labelling's regions: a region that stays keeps its id, the others get fresh ones.
+
+    A new region that mutually overlaps an old one by more than half
+    (:meth:`Overlap.mutual`) keeps that region's id; every other new region gets a
+    fresh id from ``next_region_id`` on, in label order.
+
+    Parameters
+    ----------
+    old_ids : ndarray of int64, shape (n_old,)
+        Id of old label ``k + 1`` (``Segmentation.region_ids``).
+    old, new : ndarray of int, shape (H, W)
+        The old and the new label raster.
+    next_region_id : int, keyword-only
+        The first id no region has had.
+    n_regions : int, optional, keyword-only
+        Regions of the new labelling (labels ``1..n_regions``); default: the largest
+        label of ``new``.
+
+    Returns
+    -------
+    ndarray of int64, shape (n_regions,)
+        Id of new label ``k + 1``.
+
+    Examples
+    --------
+    Region 7 splits in two: its larger part keeps the id; region 8 stays as it was:
+
+    >>> old, new = np.array([[1, 1, 1, 2]]), np.array([[1, 1, 2, 3]])
+    >>> carry_ids(np.array([7, 8]), old, new, next_region_id=9).tolist()
+    [7, 9, 8]
+    """
+    o = overlap if overlap is not None else overlaps(old, new)
+    if n_regions is None:
+        n_regions = int(np.max(new, initial=0))
+    ids = np.zeros(n_regions, np.int64)
+    for a, b in o.mutual().items():
+        if a <= len(old_ids) and b <= n_regions:
+            ids[b - 1] = old_ids[a - 1]
+    fresh = np.flatnonzero(ids <= 0)
+    ids[fresh] = next_region_id + np.arange(len(fresh))
+    return ids
+
+
 def plan_regions(
     old_regions: Iterable[Region],
     old: NDArray[np.integer],
     new: NDArray[np.integer],
     *,
     next_region_id: int,
+    n_regions: int | None = None,
 ) -> Plan:
     """Ids and names for the regions of a new labelling.
 
-    A new region that mutually overlaps an old one by more than half
-    (:meth:`Overlap.mutual`) keeps that region's id; every other new region gets a
-    fresh id from ``next_region_id`` on, in label order.
-    Names and categories follow :func:`carry_over`.
+    Ids follow :func:`carry_ids`; names and categories follow :func:`carry_over`.
 
     Parameters
     ----------
@@ -265,6 +326,8 @@ def plan_regions(
         The old and the new label raster.
     next_region_id : int, keyword-only
         The first unused region id of the map.
+    n_regions : int, optional, keyword-only
+        Regions of the new labelling; default: the largest label of ``new``.
 
     Examples
     --------
@@ -278,22 +341,18 @@ def plan_regions(
     """
     by_label = {r.label: r for r in old_regions}
     o = overlaps(old, new)
-    same = o.mutual()
+    old_ids = np.zeros(max(by_label, default=0), np.int64)
+    for label, r in by_label.items():
+        old_ids[label - 1] = r.region_id
+    ids = carry_ids(old_ids, old, new, n_regions=n_regions, next_region_id=next_region_id, overlap=o)
     carried = carry_over(old, new, [r.label for r in by_label.values() if r.named], overlap=o)
     into = {m.new: m for m in carried.moves}
-    kept_ids = {b: by_label[a].region_id for a, b in same.items() if a in by_label}
     regions = []
-    nxt = next_region_id
-    for b in range(1, len(o.new_area)):
-        if o.new_area[b] == 0:
-            continue
-        if b in kept_ids:
-            rid = kept_ids[b]
-        else:
-            rid, nxt = nxt, nxt + 1
+    for b, rid in enumerate(ids.tolist(), start=1):
         src = by_label[into[b].old] if b in into else None
         regions.append(Region(rid, b, src.name if src else None, src.category if src else None))
     new_by_label = {r.label: r for r in regions}
+    same = o.mutual()
     kept, moved = [], []
     for m in carried.moves:
         before, after = by_label[m.old], new_by_label[m.new]
@@ -302,4 +361,5 @@ def plan_regions(
         else:
             moved.append((before, after, m))
     dropped = [(by_label[d.old], d) for d in carried.drops]
+    nxt = max(next_region_id, int(ids.max(initial=0)) + 1)
     return Plan(tuple(regions), nxt, tuple(kept), tuple(moved), tuple(dropped))

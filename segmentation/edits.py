@@ -1,9 +1,10 @@
 """A person's corrections to a segmentation: merge regions, split one region along its tree.
 
 Pure functions: a :class:`~segmentation.Segmentation` in, a new one out, with the
-leaf labels and the label raster changed together and the regions renumbered in the
-canonical order (by each region's lowest leaf), so the result looks exactly like the
-output of :func:`segmentation.segment`.
+leaf labels and the label raster changed together and the region indices renumbered in
+the canonical order (by each region's lowest leaf), as :func:`segmentation.segment`
+numbers them. Regions are named by their ids; a region that stays keeps its id
+(:func:`segmentation.carryover.carry_ids`), a new one gets an id above the largest.
 
 Splitting follows the tree the segmentation was cut from (a maximum spanning
 forest whose edge weights say how strongly two cells belong together: MI bits, or
@@ -25,6 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from .carryover import carry_ids
 from .errors import ParameterError
 from .grid import NO_REGION
 from .labels import canonical_labels, components
@@ -36,40 +38,44 @@ from .unionfind import UnionFind
 __all__ = ["merge_regions", "split_region"]
 
 
-def _check_index(seg: Segmentation, index: int) -> int:
-    if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < seg.n_regions:
-        raise ParameterError(f"region index {index!r} does not exist; indices are 0..{seg.n_regions - 1}")
-    return int(index)
-
-
 def _relabel(seg: Segmentation, leaf_tmp: NDArray[np.int64], raster_tmp: NDArray[np.int64]) -> Segmentation:
-    """Renumber temporary labels canonically and apply them to leaves and raster alike."""
+    """Renumber temporary labels canonically and apply them to leaves and raster alike; carry the ids."""
     leaf_labels = canonical_labels(leaf_tmp)
     lut = np.zeros(int(leaf_tmp.max()) + 2, np.int32)
     lut[leaf_tmp + 1] = leaf_labels + 1
     raster = lut[raster_tmp].astype(np.int32)
+    n_regions = int(leaf_labels.max()) + 1
+    ids = carry_ids(
+        seg.region_ids,
+        seg.label_raster,
+        raster,
+        n_regions=n_regions,
+        next_region_id=int(seg.region_ids.max(initial=0)) + 1,
+    )
     return dataclasses.replace(
-        seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=int(leaf_labels.max()) + 1, timings={}
+        seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=n_regions, timings={}, region_ids=ids
     )
 
 
-def merge_regions(seg: Segmentation, indices: Sequence[int]) -> Segmentation:
+def merge_regions(seg: Segmentation, region_ids: Sequence[int]) -> Segmentation:
     """Join regions into one.
 
     Parameters
     ----------
     seg : Segmentation
-    indices : sequence of int
-        Two or more distinct region indices (``0..n_regions-1``); they need not touch.
+    region_ids : sequence of int
+        Two or more distinct region ids; the regions need not touch.
 
     Returns
     -------
     Segmentation
-        ``n_regions - len(indices) + 1`` regions, canonically renumbered.
+        ``n_regions - len(region_ids) + 1`` regions. The merged region keeps the id of
+        the one that holds more than half of it, if one does.
     """
-    picked = sorted({_check_index(seg, i) for i in indices})
-    if len(picked) < 2:
-        raise ParameterError(f"merge needs at least two distinct regions, got {list(indices)!r}")
+    ids = list(region_ids)
+    if len(set(ids)) < 2:
+        raise ParameterError(f"merge needs at least two distinct regions, got {ids!r}")
+    picked = sorted({seg.index_of(r) for r in ids})
     target = np.arange(seg.n_regions, dtype=np.int64)
     target[picked] = picked[0]
     tmp = target[seg.leaf_labels]
@@ -194,15 +200,15 @@ def _boundaries(raster: NDArray[np.int32], n: int, resolution: float) -> sp.csr_
     return m
 
 
-def split_region(seg: Segmentation, index: int, *, min_region_m2: float | None = None) -> Segmentation:
+def split_region(seg: Segmentation, region_id: int, *, min_region_m2: float | None = None) -> Segmentation:
     """Split one region in two at its weakest tree links; the other regions stay as they are.
 
     Parameters
     ----------
     seg : Segmentation
         A tree-based segmentation (``seg.tree`` is not None).
-    index : int
-        The region to split (``0..n_regions-1``).
+    region_id : int
+        The region to split.
     min_region_m2 : float, optional, keyword-only
         Smallest part (m^2); smaller parts join a neighbouring part. Default: the
         segmentation's ``min_region_m2``.
@@ -210,16 +216,17 @@ def split_region(seg: Segmentation, index: int, *, min_region_m2: float | None =
     Returns
     -------
     Segmentation
-        ``n_regions + 1`` regions, canonically renumbered. (To split at a given
-        threshold instead, use ``segmentation.resegment(seg, threshold=..., region=index)``.)
+        ``n_regions + 1`` regions; the larger part keeps the region's id if it holds more
+        than half of it. (To split at a given threshold instead, use
+        ``segmentation.resegment(seg, threshold=..., region=region_id)``.)
 
     Raises
     ------
     ParameterError
-        No tree, an unknown index, or a region whose tree has no link that leaves two
+        No tree, an unknown id, or a region whose tree has no link that leaves two
         parts of at least ``min_region_m2`` (a room with no narrowing in it).
     """
-    index = _check_index(seg, index)
+    index = seg.index_of(region_id)
     leaves, edges, weights = _inside(seg, index)
     min_area = float(seg.params.get("min_region_m2", 0.0) if min_region_m2 is None else min_region_m2)
     cell_area = (seg.leaves.size[leaves].astype(np.float64) * seg.grid.resolution) ** 2
@@ -236,7 +243,7 @@ def split_region(seg: Segmentation, index: int, *, min_region_m2: float | None =
     )
     if int(joined.max()) == 0:
         raise ParameterError(
-            f"region {index} has no link in its tree that leaves two parts of at least "
+            f"region {region_id} has no link in its tree that leaves two parts of at least "
             f"{min_area:g} m^2; pass a smaller min_region_m2, or merge and re-segment"
         )
     part = joined[part]

@@ -7,7 +7,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["canonical_labels", "components"]
+__all__ = ["canonical_labels", "components", "fresh_region_ids"]
 
 
 def canonical_labels(labels: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -36,3 +36,20 @@ def components(n: int, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np
     g = sp.coo_array((np.ones(len(a)), (a, b)), shape=(n, n)).tocsr()
     _, lab = connected_components(g, directed=False)
     return canonical_labels(lab.astype(np.int64))
+
+
+def fresh_region_ids(label_raster: NDArray[np.integer], n_regions: int) -> NDArray[np.int64]:
+    """Ids ``1..R`` of regions ``0..R-1``, by decreasing area (raster cells), ties by index.
+
+    Examples
+    --------
+    Region 1 (label 2) is the largest, regions 0 and 2 tie:
+
+    >>> fresh_region_ids(np.array([[1, 2, 2, 3]]), 3).tolist()
+    [2, 1, 3]
+    """
+    area = np.bincount(np.asarray(label_raster).ravel(), minlength=n_regions + 1)[1 : n_regions + 1]
+    order = np.lexsort((np.arange(n_regions), -area))
+    ids = np.empty(n_regions, np.int64)
+    ids[order] = np.arange(1, n_regions + 1)
+    return ids

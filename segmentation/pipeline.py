@@ -8,10 +8,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .carryover import carry_ids
 from .cellgraph import Graph, build_graph
 from .errors import ParameterError
 from .grid import OccupancyGrid
-from .labels import canonical_labels
+from .labels import canonical_labels, fresh_region_ids
 from .methods.base import Method
 from .noise import merge_small_regions
 from .raster import fill_free, paint_leaves
@@ -22,9 +23,19 @@ __all__ = ["segment", "resegment"]
 
 
 def _finish(
-    g: Graph, method: Method, p: dict[str, Any], labels: NDArray[np.int64], tree: Tree | None
+    g: Graph,
+    method: Method,
+    p: dict[str, Any],
+    labels: NDArray[np.int64],
+    tree: Tree | None,
+    *,
+    ids_from: Segmentation | None = None,
 ) -> Segmentation:
-    """Noise removal, the label raster and the result, from a method's labels."""
+    """Noise removal, the label raster and the result, from a method's labels.
+
+    The regions get fresh ids, or with ``ids_from`` the ids of its regions that stay
+    (:func:`segmentation.carryover.carry_ids`).
+    """
     t0 = time.perf_counter()
     area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
     labels = merge_small_regions(labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"])
@@ -38,16 +49,28 @@ def _finish(
     params["finest_cells"] = g.qt.finest
     params["depth"] = g.qt.max_depth
     leaves = Leaves(row=g.qt.leaves.row + r0, col=g.qt.leaves.col + c0, size=g.qt.leaves.size)
+    n_regions = int(labels.max()) + 1 if len(labels) else 0
+    if ids_from is None:
+        ids = fresh_region_ids(raster, n_regions)
+    else:
+        ids = carry_ids(
+            ids_from.region_ids,
+            ids_from.label_raster,
+            raster,
+            n_regions=n_regions,
+            next_region_id=int(ids_from.region_ids.max(initial=0)) + 1,
+        )
     return Segmentation(
         grid=g.grid,
         leaves=leaves,
         leaf_labels=labels,
         label_raster=raster,
-        n_regions=int(labels.max()) + 1 if len(labels) else 0,
+        n_regions=n_regions,
         tree=tree,
         method=method.name,
         params=params,
         timings=dict(g.timings),
+        region_ids=ids,
     )
 
 
@@ -90,9 +113,21 @@ def segment(
 def resegment(seg: Segmentation, *, threshold: float, region: int | None = None) -> Segmentation:
     """Re-cut a tree-based segmentation at another threshold without recomputing the tree.
 
-    With ``region`` given, only that region is split further (the paper's Fig. 7b):
-    the other regions keep their cells, and the region's cells take the labels of
-    the new cut.
+    Parameters
+    ----------
+    seg : Segmentation
+        A segmentation with a tree (``seg.tree`` is not None).
+    threshold : float, keyword-only
+        The cut's threshold, in the method's unit.
+    region : int, optional, keyword-only
+        A region id: only that region is split further (the paper's Fig. 7b); the other
+        regions keep their cells, and the region's cells take the labels of the new cut.
+
+    Returns
+    -------
+    Segmentation
+        A region that stays (more than half of it in one new region that is more than half
+        it) keeps its id; the others get ids above the largest of ``seg``.
     """
     m = get_method(seg.method)
     if seg.tree is None or m.recut is None:
@@ -101,13 +136,12 @@ def resegment(seg: Segmentation, *, threshold: float, region: int | None = None)
     p["threshold"] = m.param("threshold").check(threshold)
     labels = m.recut(seg.tree, p)
     if region is not None:
-        if not isinstance(region, int) or not 0 <= region < seg.n_regions:
-            raise ParameterError(f"region {region!r} does not exist; regions are 0..{seg.n_regions - 1}")
+        index = seg.index_of(region)
         old = seg.leaf_labels
         # the region's cells, and the noise specks (-1), take the new cut; the specks are isolated,
         # so the noise removal in _finish drops them again
-        recut = (old == region) | (old < 0)
+        recut = (old == index) | (old < 0)
         labels = canonical_labels(np.where(recut, seg.n_regions + labels, old))
         p["min_region_m2"] = 0.0
     g = build_graph(seg.grid, p)
-    return _finish(g, m, p, labels, seg.tree)
+    return _finish(g, m, p, labels, seg.tree, ids_from=seg)

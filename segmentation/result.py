@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .errors import ParameterError
 from .grid import OccupancyGrid
 
 __all__ = ["Leaves", "Tree", "Segmentation"]
@@ -58,15 +59,21 @@ class Segmentation:
     leaves : Leaves
         The free quadtree leaves (graph nodes).
     leaf_labels : ndarray of int64, shape (n_leaves,)
-        Region index ``0..R-1`` of each leaf, numbered in a deterministic order
+        Region *index* ``0..R-1`` of each leaf, numbered in a deterministic order
         (by the lowest (row, col) leaf of each region); -1 for a leaf dropped as
         noise (part of an isolated speck of free space smaller than ``min_region_m2``).
     label_raster : ndarray of int32, shape (height, width)
-        ``index + 1`` per grid cell, ``NO_REGION = 0`` where no region is; row 0 is the
-        bottom. Covers the free leaves and the free cells of mixed finest cells
-        (given the nearest region's label, see ``fill_free``).
+        The *label* ``index + 1`` per grid cell, ``NO_REGION = 0`` where no region is;
+        row 0 is the bottom. Covers the free leaves and the free cells of mixed finest
+        cells (given the nearest region's label, see ``fill_free``).
     n_regions : int
         R.
+    region_ids : ndarray of int64, shape (R,), keyword-only
+        The public *id* of region index ``k``: positive and unique. This is the number
+        the GeoJSON, the store, the page and every message use. :func:`segment` numbers
+        the regions ``1..R`` by decreasing area (cells), ties by index
+        (:func:`segmentation.labels.fresh_region_ids`); a segmentation derived from
+        another (re-cut, merged, split) keeps the ids of the regions that stay.
     tree : Tree or None
         The spanning forest the regions were cut from (None for spectral).
     method : str
@@ -86,3 +93,31 @@ class Segmentation:
     method: str
     params: dict[str, Any] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    region_ids: NDArray[np.int64] = field(kw_only=True)
+
+    def __post_init__(self) -> None:
+        ids = np.asarray(self.region_ids)
+        if ids.shape != (self.n_regions,) or not np.issubdtype(ids.dtype, np.integer):
+            raise ParameterError(f"region_ids must be {self.n_regions} integers, got shape {ids.shape}")
+        if len(ids) and (ids.min() < 1 or len(np.unique(ids)) != len(ids)):
+            raise ParameterError(f"region ids must be positive and unique, got {ids.tolist()}")
+        object.__setattr__(self, "region_ids", ids.astype(np.int64, copy=False))
+
+    def index_of(self, region_id: int) -> int:
+        """The index (``leaf_labels`` value) of the region with id ``region_id``.
+
+        Raises
+        ------
+        ParameterError
+            No region has that id; the message lists the ids there are.
+        """
+        if not isinstance(region_id, bool) and isinstance(region_id, int | np.integer):
+            hit = np.flatnonzero(self.region_ids == region_id)
+            if len(hit):
+                return int(hit[0])
+        ids = sorted(self.region_ids.tolist())
+        raise ParameterError(f"region {region_id!r} does not exist; the regions are {ids}")
+
+    def id_lut(self) -> NDArray[np.int64]:
+        """Label -> region id (0 -> 0): ``seg.id_lut()[seg.label_raster]`` is the raster of ids."""
+        return np.concatenate([[0], self.region_ids]).astype(np.int64)

@@ -1,7 +1,8 @@
 """The per-process caches of what is derived from stored rows that never change.
 
 Segmentation rows and map grids are never changed once written, and their ids are
-never reused, so an entry keyed by them never goes stale: the caches only bound memory.
+never reused in their database, so an entry keyed by them and by the store
+(``Labelling.cache_key``) never goes stale: the caches only bound memory.
 """
 
 from __future__ import annotations
@@ -37,5 +38,5 @@ class Lru:
         return value
 
 
-SHAPES = Lru(16)  # region FeatureCollections by (segmentation row, output options)
-PLAIN_PICTURES = Lru(8)  # PNGs of a map's plain grid by (map id, scale)
+SHAPES = Lru(16)  # region FeatureCollections by (store, segmentation row, output options)
+PLAIN_PICTURES = Lru(8)  # PNGs of a map's plain grid by (store, map id, scale)

@@ -7,8 +7,11 @@ their names, and :func:`apply_edit`, which carries the names onto a new segmenta
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 from typing import Any
+
+import numpy as np
 
 import polygons
 from segmentation import Segmentation
@@ -18,7 +21,7 @@ from .caches import SHAPES
 from .params import parse_output_options
 from .store import CATEGORIES, Labelling, MapInfo, Store
 
-__all__ = ["map_public", "shapes", "labelling_fc", "apply_edit"]
+__all__ = ["map_public", "shapes", "with_names", "labelling_fc", "apply_edit"]
 
 
 def map_public(info: MapInfo) -> dict[str, Any]:
@@ -52,45 +55,25 @@ def shapes(seg: Segmentation, options: dict[str, Any]) -> dict[str, Any]:
     )
 
 
-def _named_fc(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any]) -> dict[str, Any]:
-    """The polygons' FeatureCollection keyed by stored region ids, with names and categories."""
-    by_label = {r.label: r for r in regions}
-    pids = fc["regionmap"]["region_ids_by_label"]
-    label_of = {pid: label for label, pid in enumerate(pids, start=1) if pid is not None}
-    rid = {pid: by_label[label].region_id for pid, label in label_of.items()}
+def with_names(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any]) -> dict[str, Any]:
+    """The FeatureCollection with each region's stored name and category (by region id), and ``meta``."""
+    by_id = {r.region_id: r for r in regions}
     features = []
     for f in fc["features"]:
-        props = dict(f["properties"])
-        if props.get("kind") == "region":
-            r = by_label[label_of[props["id"]]]
-            props.update(
-                id=r.region_id,
-                region_id=r.region_id,
-                name=r.name,
-                category=r.category,
-                neighbours=sorted(rid[n] for n in props.get("neighbours", [])),
-            )
-            features.append({**f, "id": f"region-{r.region_id}", "properties": props})
-        elif props.get("kind") == "passage":
-            a, b = sorted(rid[p] for p in props["regions"])
-            props["regions"] = [a, b]
-            features.append({**f, "id": f"passage-{a}-{b}", "properties": props})
-        else:
-            features.append(f)
-    info = dict(fc["regionmap"])
-    info["region_ids_by_label"] = [
-        by_label[lab].region_id if lab in by_label else None for lab in range(1, len(pids) + 1)
-    ]
-    info.update(meta, categories=list(CATEGORIES))
+        if f["properties"].get("kind") == "region":
+            r = by_id[f["properties"]["id"]]
+            f = {**f, "properties": {**f["properties"], "name": r.name, "category": r.category}}
+        features.append(f)
+    info = {**fc["regionmap"], **meta, "categories": list(CATEGORIES)}
     return {**fc, "features": features, "regionmap": info}
 
 
 def labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
     """The map's regions with their stored ids, names and categories, as GeoJSON."""
-    key = (lab.segmentation_id, options["frame"], options["simplify_m"], options["convex_parts"])
+    key = (*lab.cache_key, options["frame"], options["simplify_m"], options["convex_parts"])
     fc = SHAPES.get(key, lambda: shapes(lab.segmentation, options))
     meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
-    return _named_fc(fc, [r.as_region() for r in lab.regions], meta)
+    return with_names(fc, [r.as_region() for r in lab.regions], meta)
 
 
 def _report(plan: Plan) -> dict[str, Any]:
@@ -136,8 +119,14 @@ def apply_edit(
     """Carry the names onto ``new``, store it (unless a dry run), and answer the report (``EditPublic``)."""
     old_regions = [r.as_region() for r in lab.regions]
     plan = plan_regions(
-        old_regions, lab.segmentation.label_raster, new.label_raster, next_region_id=lab.map.next_region_id
+        old_regions,
+        lab.segmentation.label_raster,
+        new.label_raster,
+        n_regions=new.n_regions,
+        next_region_id=lab.map.next_region_id,
     )
+    # the store's ids: never reused, so fresh ones start at the map's next id, not at the largest id
+    new = dataclasses.replace(new, region_ids=np.array([r.region_id for r in plan.regions], np.int64))
     old_ids = {r.region_id for r in old_regions}
     created = [r.region_id for r in plan.regions if r.region_id not in old_ids]
     if dry_run:
@@ -152,7 +141,7 @@ def apply_edit(
             "map": None,
             "names": _report(plan),
             "created": created,
-            "regions": _named_fc(fc, plan.regions, meta),
+            "regions": with_names(fc, plan.regions, meta),
         }
     info = store.replace_segmentation(
         lab.map.id,

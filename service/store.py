@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import threading
+import uuid
 import zlib
 from collections import OrderedDict
 from collections.abc import Iterator, Sequence
@@ -36,6 +37,7 @@ from pathlib import Path
 from typing import Any, Literal, get_args
 
 import numpy as np
+from numpy.typing import NDArray
 from sqlalchemy import (
     JSON,
     DateTime,
@@ -231,7 +233,13 @@ class Labelling:
     map: MapInfo
     segmentation: Segmentation
     regions: tuple[RegionInfo, ...]
-    segmentation_id: int  # the stored row; never reused, so a key for caches of derived data
+    segmentation_id: int  # the stored row; never changed and never reused in its database
+    store_key: str  # this Store's, so that caches of derived data tell databases apart
+
+    @property
+    def cache_key(self) -> tuple[str, int]:
+        """A key for what is derived from this segmentation: it never goes stale."""
+        return (self.store_key, self.segmentation_id)
 
     def region(self, region_id: int) -> RegionInfo:
         for r in self.regions:
@@ -261,9 +269,17 @@ def encode_segmentation(seg: Segmentation) -> bytes:
 
 
 def decode_segmentation(
-    data: bytes, grid: OccupancyGrid, *, method: str, params: dict[str, Any]
+    data: bytes,
+    grid: OccupancyGrid,
+    *,
+    method: str,
+    params: dict[str, Any],
+    region_ids: Sequence[int] | NDArray[np.int64],
 ) -> Segmentation:
-    """The :class:`Segmentation` that :func:`encode_segmentation` stored."""
+    """The :class:`Segmentation` that :func:`encode_segmentation` stored, with its stored region ids.
+
+    ``region_ids[k]`` is the stored id of label ``k + 1`` (the ``regions`` rows).
+    """
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
         leaves = z["leaves"]
         labels = z["leaf_labels"].astype(np.int64)
@@ -284,6 +300,7 @@ def decode_segmentation(
         tree=tree,
         method=method,
         params=dict(params),
+        region_ids=np.asarray(region_ids, dtype=np.int64),
     )
 
 
@@ -371,6 +388,7 @@ class Store:
 
     def __init__(self, url: str = DEFAULT_DATABASE_URL) -> None:
         self.url = url
+        self.key = uuid.uuid4().hex  # tells this store's rows apart from another database's, in caches
         self.engine = make_engine(url)
         self._writer = self.engine.execution_options(write=True)
         _Base.metadata.create_all(self.engine)
@@ -452,10 +470,13 @@ class Store:
             info = _map_info(
                 row, seg_row, sum(1 for r in regions if r.name is not None or r.category is not None)
             )
-            seg = self._segmentation(s, row, seg_row)
-            return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id)
+            seg = self._segmentation(s, row, seg_row, [r.region_id for r in regions])
+            return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id, self.key)
 
-    def _segmentation(self, s: Session, row: _Map, seg_row: _Segmentation) -> Segmentation:
+    def _segmentation(
+        self, s: Session, row: _Map, seg_row: _Segmentation, region_ids: list[int]
+    ) -> Segmentation:
+        """The stored segmentation with the ids of its ``regions`` rows (by label)."""
         # segmentation rows never change, so a decoded one stays valid for as long as it is kept
         with self._lock:
             hit = self._cache.get(seg_row.id)
@@ -463,7 +484,9 @@ class Store:
                 self._cache.move_to_end(seg_row.id)
                 return hit
         grid = _decode_grid(row)
-        seg = decode_segmentation(seg_row.data, grid, method=seg_row.method, params=seg_row.params)
+        seg = decode_segmentation(
+            seg_row.data, grid, method=seg_row.method, params=seg_row.params, region_ids=region_ids
+        )
         self._remember(seg_row.id, seg)
         return seg
 
@@ -479,7 +502,7 @@ class Store:
     def create_map(
         self, *, name: str, robot_id: str | None, segmentation: Segmentation, source: str
     ) -> MapInfo:
-        """Store a new map with its first segmentation; every region unnamed, ids 1..R."""
+        """Store a new map with its first segmentation; every region unnamed, with the segmentation's ids."""
         seg, grid, now = segmentation, segmentation.grid, _now()
         with self._write() as s:
             row = _Map(
@@ -489,7 +512,7 @@ class Store:
                 updated_at=now,
                 version=1,
                 revision=1,
-                next_region_id=seg.n_regions + 1,
+                next_region_id=int(seg.region_ids.max(initial=0)) + 1,
                 width=grid.width,
                 height=grid.height,
                 resolution=grid.resolution,
@@ -501,7 +524,7 @@ class Store:
             )
             s.add(row)
             s.flush()
-            regions = [Region(label, label) for label in range(1, seg.n_regions + 1)]
+            regions = [Region(int(rid), label) for label, rid in enumerate(seg.region_ids.tolist(), start=1)]
             seg_row = self._add_segmentation(s, row.id, 1, "upload", seg, regions, now)
             info = _map_info(row, seg_row, 0)
         self._remember(seg_row.id, dataclasses.replace(seg, timings={}))
@@ -604,7 +627,11 @@ class Store:
         next_region_id: int,
     ) -> MapInfo:
         """Make ``segmentation`` the map's current one, with its ``regions``, if the map is still at
-        ``expected_version`` (the version the new labelling was computed from)."""
+        ``expected_version`` (the version the new labelling was computed from). The regions'
+        ids must be the segmentation's (``regions`` by label = ``segmentation.region_ids``)."""
+        by_label = sorted(regions, key=lambda r: r.label)
+        if [r.region_id for r in by_label] != segmentation.region_ids.tolist():
+            raise ValueError("the regions' ids are not the segmentation's region_ids")
         now = _now()
         with self._write() as s:
             row = self._map_row(s, map_id, lock=True)

@@ -18,13 +18,12 @@ from fastapi.responses import JSONResponse
 import polygons
 from segmentation import ParameterError
 
-from ..caches import PLAIN_PICTURES, SHAPES
+from ..caches import PLAIN_PICTURES
 from ..errors import responses
 from ..inputs import media_type, read_job
 from ..jobs import run_segmentation
-from ..labelling import map_public, shapes
+from ..labelling import map_public
 from ..maps_schemas import CategoriesPublic, MapListPublic, MapPublic
-from ..params import parse_output_options
 from ..preconditions import etag, if_match
 from ..store import CATEGORIES
 from .deps import MAX_ID, NEEDS_TOKEN, MapId, PoolDep, StateDep, StoreDep
@@ -139,19 +138,11 @@ def get_image(
     lab = store.labelling(map_id)
     seg = lab.segmentation
     if regions:
-        pixel = parse_output_options([("frame", "pixel")])
-        fc = SHAPES.get((lab.segmentation_id, "pixel", None, False), lambda: shapes(seg, pixel))
-        pids = fc["regionmap"]["region_ids_by_label"]
-        # every label shows the stored region's name, or its stored id (not the picture's own numbering)
-        names = {
-            pids[r.label - 1]: r.name or f"#{r.region_id}"
-            for r in lab.regions
-            if pids[r.label - 1] is not None
-        }
+        names = {r.region_id: r.name or f"#{r.region_id}" for r in lab.regions}
         png = polygons.render_png(seg, names=names, scale=scale, show_labels=labels)
         return Response(bytes(png), media_type="image/png", headers=etag(lab.map.version))
     plain = PLAIN_PICTURES.get(
-        (map_id, scale),
+        (lab.store_key, map_id, scale),
         lambda: bytes(
             polygons.render_png(
                 seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False

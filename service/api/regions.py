@@ -57,8 +57,9 @@ router = APIRouter(prefix="/v1", tags=["maps"])
 _WRITE_ERRORS = responses(401, 403, 404, 412, 422)
 
 
-def _index(lab: Labelling, region_id: int) -> int:
-    return lab.region(region_id).label - 1
+def _stored(lab: Labelling, region_id: int) -> int:
+    """``region_id``, if the map's current segmentation has that region (404 otherwise)."""
+    return lab.region(region_id).region_id
 
 
 @router.get(
@@ -68,9 +69,10 @@ def _index(lab: Labelling, region_id: int) -> int:
     responses={200: {"content": {"application/geo+json": {}}}, **responses(404, 422)},
 )
 def get_regions(map_id: MapId, request: Request, store: StoreDep) -> JSONResponse:
-    """The FeatureCollection of ``POST /v1/segment`` with ``name``, ``category`` and the stored
-    ``region_id`` in each region's properties. Query: ``frame`` (map | pixel), ``simplify_m``,
-    ``convex_parts``. The ETag is the map's version (send it back as If-Match when naming)."""
+    """The FeatureCollection of ``POST /v1/segment``, keyed by the map's stored region ids, with
+    ``name`` and ``category`` in each region's properties. Query: ``frame`` (map | pixel),
+    ``simplify_m``, ``convex_parts``. The ETag is the map's version (send it back as If-Match when
+    naming)."""
     options = parse_output_options(request.query_params.multi_items())
     lab = store.labelling(map_id)
     return JSONResponse(
@@ -165,7 +167,7 @@ def merge(map_id: MapId, body: MergeRequest, request: Request, store: StoreDep) 
     """Join two or more regions into one; of their names, the one of the largest region stays."""
     lab = store.labelling(map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
-    new = edits.merge_regions(lab.segmentation, [_index(lab, r) for r in body.regions])
+    new = edits.merge_regions(lab.segmentation, [_stored(lab, r) for r in body.regions])
     return apply_edit(store, lab, new, reason="merge", expected=expected)
 
 
@@ -182,11 +184,11 @@ def split(map_id: MapId, body: SplitRequest, request: Request, store: StoreDep) 
     ``threshold``. Its name goes to the larger part."""
     lab = store.labelling(map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
-    index = _index(lab, body.region)
+    region = _stored(lab, body.region)
     if body.threshold is not None:
-        new = resegment(lab.segmentation, threshold=body.threshold, region=index)
+        new = resegment(lab.segmentation, threshold=body.threshold, region=region)
         if new.n_regions <= lab.segmentation.n_regions:
-            raise ParameterError(f"threshold {body.threshold} does not split region {body.region}")
+            raise ParameterError(f"threshold {body.threshold} does not split region {region}")
     else:
-        new = edits.split_region(lab.segmentation, index, min_region_m2=body.min_region_m2)
+        new = edits.split_region(lab.segmentation, region, min_region_m2=body.min_region_m2)
     return apply_edit(store, lab, new, reason="split", expected=expected)

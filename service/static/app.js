@@ -107,8 +107,7 @@ function draw(fc) {
       title.textContent = `#${p.id} ${p.name || "(unnamed)"}${p.category ? " · " + p.category : ""} · ${p.area_m2.toFixed(1)} m²`;
       path.appendChild(title);
       regionLayer.appendChild(path);
-      const [x, y] = p.label_point;
-      const text = el("text", { x, y, class: p.name ? "label" : "label unnamed", "data-region-id": p.id,
+      const text = el("text", { x: p.label_x, y: p.label_y, class: p.name ? "label" : "label unnamed", "data-region-id": p.id,
         "data-fit": (Math.sqrt(p.n_pixels || 0) / 3.5).toFixed(2) });
       text.textContent = p.name || `#${p.id}`;
       labelLayer.appendChild(text);

@@ -16,6 +16,7 @@ from hypothesis.extra.numpy import arrays
 from polygons import region_shapes, to_feature_collection
 from segmentation.errors import ParameterError
 from segmentation.grid import OccupancyGrid
+from segmentation.labels import fresh_region_ids
 from segmentation.result import Leaves, Segmentation
 
 
@@ -23,7 +24,7 @@ def grid_for(raster, resolution=0.05, origin=(0.0, 0.0, 0.0)):
     return OccupancyGrid(np.where(np.asarray(raster) > 0, 0, 100).astype(np.int8), resolution, origin)
 
 
-def fake_segmentation(raster, grid, *, split_first=False):
+def fake_segmentation(raster, grid, *, split_first=False, region_ids=None):
     """A Segmentation whose leaves are the labelled cells (size 1), optionally with one 2 x 2 leaf."""
     rows, cols = np.nonzero(raster > 0)
     sizes = np.ones(rows.size, dtype=np.int64)
@@ -46,6 +47,7 @@ def fake_segmentation(raster, grid, *, split_first=False):
         tree=None,
         method="fake",
         params={"threshold_bits": 0.5, "min_cell_m": 0.1},
+        region_ids=fresh_region_ids(raster, int(raster.max())) if region_ids is None else region_ids,
     )
 
 
@@ -97,10 +99,11 @@ def test_structure_and_json_serialisable():
     assert fc["type"] == "FeatureCollection"
     kinds = [f["properties"]["kind"] for f in fc["features"]]
     assert kinds == ["region"] * 4 + ["passage"] * kinds.count("passage")
-    for f in fc["features"]:
-        assert f["type"] == "Feature" and set(f) == {"type", "id", "geometry", "properties"}
-    assert len({f["id"] for f in fc["features"]}) == len(fc["features"])
-    assert [f["properties"]["id"] for f in regions(fc)] == [1, 2, 3, 4]
+    for f in regions(fc):  # a region's Feature id is its region id, as an integer
+        assert set(f) == {"type", "id", "bbox", "geometry", "properties"} and f["id"] == f["properties"]["id"]
+    for f in doors(fc):  # a passage is a pair of regions: no id of its own
+        assert set(f) == {"type", "geometry", "properties"}
+    assert [f["id"] for f in regions(fc)] == [1, 2, 3, 4]  # a bare raster's values are the ids
 
 
 @pytest.mark.parametrize(("frame", "origin"), FRAMES)
@@ -138,34 +141,31 @@ def test_region_properties():
     grid = grid_for(raster, 0.05, (10.0, 20.0, 0.0))
     fc = to_feature_collection(raster, grid)
     props = [f["properties"] for f in regions(fc)]
-    areas = [p["area_m2"] for p in props]
-    assert areas == sorted(areas, reverse=True)
     for f, p in zip(regions(fc), props, strict=True):
         geom = shapely.geometry.shape(f["geometry"])
         assert math.isclose(p["area_m2"], p["n_pixels"] * 0.05**2, rel_tol=1e-9)
         assert math.isclose(p["perimeter_m"], geom.length, rel_tol=1e-9)
         assert p["name"] is None and p["n_cells"] is None
-        assert geom.contains(shapely.Point(p["label_point"]))
-        np.testing.assert_allclose(p["centroid"], geom.centroid.coords[0], atol=1e-6)
-        np.testing.assert_allclose(p["bbox"], geom.bounds, atol=1e-6)
+        assert geom.contains(shapely.Point(p["label_x"], p["label_y"]))
+        np.testing.assert_allclose((p["centroid_x"], p["centroid_y"]), geom.centroid.coords[0], atol=1e-6)
+        np.testing.assert_allclose(f["bbox"], geom.bounds, atol=1e-6)  # the RFC 7946 Feature bbox
         assert p["disconnected"] == (p["n_parts"] > 1) == (geom.geom_type == "MultiPolygon")
+    # every property is a scalar (GDAL and GeoPackage read each as one typed column)
+    assert all(not isinstance(v, list | dict) for f in fc["features"] for v in f["properties"].values())
     closet = props[3]
     assert closet["n_pixels"] == 4 and closet["disconnected"] and closet["n_parts"] == 2
 
 
-def test_neighbours_and_passages_agree():
+@pytest.mark.parametrize("region_ids", [None, [7, 3, 9, 4]])
+def test_passages_name_their_regions_by_id(region_ids):
     raster = building()
-    fc = to_feature_collection(raster, grid_for(raster))
-    pairs = [tuple(f["properties"]["regions"]) for f in doors(fc)]
+    seg = fake_segmentation(raster, grid_for(raster), region_ids=region_ids)
+    fc = to_feature_collection(seg)
+    pairs = [(f["properties"]["region_a"], f["properties"]["region_b"]) for f in doors(fc)]
     assert all(a < b for a, b in pairs) and pairs == sorted(pairs)
-    for f in regions(fc):
-        rid = f["properties"]["id"]
-        assert f["properties"]["neighbours"] == sorted(
-            {b for a, b in pairs if a == rid} | {a for a, b in pairs if b == rid}
-        )
-    # Hall (id 1, label 1) touches room 2 through a 2-cell corridor; rooms 2 and 3 share a 2-cell door.
-    ids = fc["regionmap"]["region_ids_by_label"]
-    length = {tuple(f["properties"]["regions"]): f["properties"]["length_m"] for f in doors(fc)}
+    # Hall (label 1) touches room 2 through a 2-cell corridor; rooms 2 and 3 share a 2-cell door.
+    ids = seg.region_ids
+    length = {pair: f["properties"]["length_m"] for pair, f in zip(pairs, doors(fc), strict=True)}
     assert math.isclose(length[tuple(sorted((ids[1], ids[2])))], 0.10)
     assert math.isclose(length[tuple(sorted((ids[0], ids[1])))], 0.10)
 
@@ -184,23 +184,30 @@ def test_foreign_member_describes_the_frame_and_the_method():
     assert meta["n_regions"] == 4
 
 
-def test_label_to_id_mapping():
+@pytest.mark.parametrize(
+    ("region_ids", "expected"),
+    [
+        (None, [1, 2, 3, 4]),  # fresh ids: by decreasing area, as the building's labels are
+        ([7, 3, 9, 4], [3, 4, 7, 9]),  # a stored map's ids, features in id order
+    ],
+)
+def test_features_carry_the_segmentations_ids(region_ids, expected):
     raster = building()
-    fc = to_feature_collection(raster, grid_for(raster))
-    ids = fc["regionmap"]["region_ids_by_label"]
-    assert sorted(ids) == [1, 2, 3, 4]
-    by_id = {f["properties"]["id"]: f["properties"]["n_pixels"] for f in regions(fc)}
-    for index, rid in enumerate(ids):
-        assert by_id[rid] == (raster == index + 1).sum()
-
-
-def test_empty_label_maps_to_null():
-    raster = building()
-    raster[raster == 3] = 0  # label index 2 empty
-    seg = fake_segmentation(raster, grid_for(raster))
+    seg = fake_segmentation(raster, grid_for(raster), region_ids=region_ids)
     fc = to_feature_collection(seg)
-    assert fc["regionmap"]["region_ids_by_label"][2] is None
-    assert len(regions(fc)) == 3
+    assert [f["id"] for f in regions(fc)] == expected
+    by_id = {f["id"]: f["properties"]["n_pixels"] for f in regions(fc)}
+    for index, rid in enumerate(seg.region_ids.tolist()):
+        assert by_id[rid] == (raster == index + 1).sum()
+    assert "region_ids_by_label" not in fc["regionmap"]  # no other numbering leaks out
+
+
+def test_an_empty_label_has_no_feature():
+    raster = building()
+    raster[raster == 3] = 0  # label 3 (index 2) empty
+    seg = fake_segmentation(raster, grid_for(raster), region_ids=[1, 2, 3, 4])
+    fc = to_feature_collection(seg)
+    assert [f["id"] for f in regions(fc)] == [1, 2, 4]
 
 
 def test_n_cells_counts_quadtree_leaves():
@@ -209,7 +216,7 @@ def test_n_cells_counts_quadtree_leaves():
     raster[0:2, 0:2] = 2  # a 2 x 2 block that becomes a single leaf
     seg = fake_segmentation(raster, grid, split_first=True)
     fc = to_feature_collection(seg)
-    ids = fc["regionmap"]["region_ids_by_label"]
+    ids = seg.region_ids.tolist()
     n_cells = {f["properties"]["id"]: f["properties"]["n_cells"] for f in regions(fc)}
     for index, rid in enumerate(ids):
         leaves = int((seg.leaf_labels == index).sum())
@@ -222,7 +229,9 @@ def test_noise_leaves_labelled_minus_one_are_ignored():
     seg = fake_segmentation(raster, grid_for(raster))
     labels = seg.leaf_labels.copy()
     labels[:3] = -1
-    seg = Segmentation(seg.grid, seg.leaves, labels, seg.label_raster, seg.n_regions, None, "fake")
+    seg = Segmentation(
+        seg.grid, seg.leaves, labels, seg.label_raster, seg.n_regions, None, "fake", region_ids=seg.region_ids
+    )
     total = sum(f["properties"]["n_cells"] for f in regions(to_feature_collection(seg)))
     assert total == len(labels) - 3
 

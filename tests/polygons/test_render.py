@@ -60,11 +60,29 @@ def test_same_input_same_bytes():
 def test_region_colours_follow_the_palette_and_neighbours_differ():
     raster, grid = two_rooms(200, 300)
     img = decode(render_png(raster, grid, scale=1, show_labels=False, show_passages=False)).astype(int)
-    # The right room is one column wider: id 1, palette colour 0; the left room id 2, colour 1.
-    assert region_shapes(raster, grid).labels.tolist() == [2, 1]
+    # A bare raster's values are the ids: the left room is id 1, palette colour 0; the right one colour 1.
+    assert region_shapes(raster, grid).ids.tolist() == [1, 2]
     left, right = img[20, 20], img[20, 250]
-    np.testing.assert_array_equal(right, blended(0))
-    np.testing.assert_array_equal(left, blended(1))
+    np.testing.assert_array_equal(left, blended(0))
+    np.testing.assert_array_equal(right, blended(1))
+
+
+def test_colours_go_by_place_in_id_order_not_by_the_id_itself():
+    raster, grid = two_rooms(200, 300)
+    rows, cols = np.nonzero(raster)
+    seg = Segmentation(
+        grid=grid,
+        leaves=Leaves(rows.astype(np.int64), cols.astype(np.int64), np.ones(rows.size, np.int64)),
+        leaf_labels=(raster[rows, cols] - 1).astype(np.int64),
+        label_raster=raster,
+        n_regions=2,
+        tree=None,
+        method="fake",
+        region_ids=np.array([41, 17]),  # a stored map's ids
+    )
+    img = decode(render_png(seg, scale=1, show_labels=False, show_passages=False)).astype(int)
+    np.testing.assert_array_equal(img[20, 250], blended(0))  # id 17 comes first
+    np.testing.assert_array_equal(img[20, 20], blended(1))
 
 
 def test_image_row_zero_is_the_top_of_the_map():
@@ -125,6 +143,7 @@ def test_accepts_a_segmentation():
         n_regions=2,
         tree=None,
         method="fake",
+        region_ids=np.array([1, 2]),
     )
     assert render_png(seg) == render_png(raster, grid)
 

@@ -171,7 +171,7 @@ def test_empty_labels_are_dropped_and_an_empty_raster_gives_no_regions():
     raster = np.zeros((4, 4), dtype=np.int32)
     raster[0, 0] = 5  # labels 1..4 absent
     s = region_shapes(raster, grid_for(raster))
-    assert s.labels.tolist() == [5] and s.ids.tolist() == [1]
+    assert s.labels.tolist() == [5] and s.ids.tolist() == [5]
     empty = region_shapes(np.zeros((3, 3), np.int32), grid_for(np.zeros((3, 3))))
     assert len(empty) == 0 and empty.geoms.shape == (0,)
 
@@ -179,21 +179,32 @@ def test_empty_labels_are_dropped_and_an_empty_raster_gives_no_regions():
 # --- ids ----------------------------------------------------------------------------------------
 
 
-def test_ids_by_decreasing_area_then_lowest_label_point():
+@pytest.mark.parametrize(
+    ("region_ids", "labels", "ids"),
+    [
+        (None, [1, 2, 3, 4], [1, 2, 3, 4]),  # a bare raster: the values are the ids
+        ([12, 5, 9, 30], [2, 3, 1, 4], [5, 9, 12, 30]),  # ids from a segmentation, shapes in id order
+    ],
+)
+def test_shapes_come_in_id_order(region_ids, labels, ids):
     raster = rows_up(
         [3, 3, 0, 4],
         [0, 0, 0, 0],
         [1, 0, 2, 2],
         [1, 0, 2, 2],
     )
-    s = region_shapes(raster, grid_for(raster))
-    # 2 (4 cells) first; then 1, 3 (2 cells): 1 is lower; then 4 (1 cell).
-    assert s.labels.tolist() == [2, 1, 3, 4]
-    assert s.ids.tolist() == [1, 2, 3, 4]
-    assert s.id_lut[raster].max() == 4 and s.id_lut[2] == 1
+    s = region_shapes(raster, grid_for(raster), region_ids=region_ids)
+    assert s.labels.tolist() == labels and s.ids.tolist() == ids
+    assert s.id_lut[raster].max() == max(ids) and s.id_lut[labels[0]] == ids[0]
 
 
-def test_ids_do_not_depend_on_frame_or_simplification():
+def test_region_ids_must_cover_every_label():
+    raster = rows_up([1, 2, 3])
+    with pytest.raises(ParameterError, match="region_ids has 2 ids but the raster has label 3"):
+        region_shapes(raster, grid_for(raster), region_ids=[4, 5])
+
+
+def test_order_does_not_depend_on_frame_or_simplification():
     raster = SEEDED[4]
     grid = grid_for(raster, origin=(2.0, 1.0, 0.4))
     base = region_shapes(raster, grid).labels

@@ -102,6 +102,28 @@ class TestContract:
         assert segment(grid, method=method, **method_kwargs(method)).n_regions == 0
 
 
+def test_fresh_ids_number_the_regions_by_decreasing_area(method):
+    seg = segment(load_map(SAMPLES / "floorplan.yaml"), method=method, **method_kwargs(method))
+    area = np.bincount(seg.label_raster.ravel(), minlength=seg.n_regions + 1)[1:]
+    assert sorted(seg.region_ids.tolist()) == list(range(1, seg.n_regions + 1))
+    by_id = area[np.argsort(seg.region_ids)]
+    assert (np.diff(by_id) <= 0).all()
+
+
+@pytest.mark.parametrize(
+    ("region", "match"),
+    [
+        (0, r"region 0 does not exist; the regions are \[1, 2\]"),  # ids start at 1
+        (3, "region 3 does not exist"),
+        ("1", "region '1' does not exist"),
+    ],
+)
+def test_resegment_names_the_region_id_sent(region, match):
+    seg = segment(two_rooms())
+    with pytest.raises(ParameterError, match=match):
+        resegment(seg, threshold=0.5, region=region)
+
+
 def test_unknown_method_lists_known_ones():
     with pytest.raises(UnknownMethodError, match="known methods: .*mi.*spectral"):
         segment(two_rooms(), method="watershed")
@@ -139,7 +161,7 @@ def test_resegment_is_a_hierarchy(method):
     assert coarse.n_regions <= seg.n_regions
     biggest = int(np.argmax(np.bincount(seg.leaf_labels[seg.leaf_labels >= 0])))
     hi = {"mi": 3.0, "mi_clearance": 1.0}[method]
-    split = resegment(seg, threshold=hi, region=biggest)
+    split = resegment(seg, threshold=hi, region=int(seg.region_ids[biggest]))
     # the paper's Fig. 7b: the MI tree splits the big region further; the clearance
     # cut may find no narrower passage inside it
     assert split.n_regions > seg.n_regions if method == "mi" else split.n_regions >= seg.n_regions
@@ -148,6 +170,7 @@ def test_resegment_is_a_hierarchy(method):
     for r in set(seg.leaf_labels[others].tolist()) - {-1}:
         cells = seg.leaf_labels == r
         assert len(np.unique(split.leaf_labels[cells])) == 1
+        assert split.region_ids[split.leaf_labels[cells][0]] == seg.region_ids[r]  # and its id
 
 
 SAMPLE_BAR = [
@@ -178,6 +201,6 @@ def test_resegment_one_region_keeps_noise_specks_dropped():
     seg = segment(noisy)
     assert (seg.leaf_labels == -1).sum() >= 5 and not seg.label_raster[2:18, :122].any()
     biggest = int(np.argmax(np.bincount(seg.leaf_labels[seg.leaf_labels >= 0])))
-    again = resegment(seg, threshold=0.9, region=biggest)
+    again = resegment(seg, threshold=0.9, region=int(seg.region_ids[biggest]))
     assert not again.label_raster[2:18, :122].any()  # each speck alone is still below min_island_m2
     assert set(again.leaf_labels[seg.leaf_labels == -1].tolist()) == {-1}

@@ -116,7 +116,7 @@ def test_yaml_and_pgm_give_a_feature_collection(baseline: dict[str, Any]) -> Non
     found = regions(baseline)
     assert len(found) == 9  # corridor + 8 rooms of the floor plan
     assert {f["geometry"]["type"] for f in found} <= {"Polygon", "MultiPolygon"}
-    assert all({"id", "area_m2", "centroid"} <= set(f["properties"]) for f in found)
+    assert all({"id", "area_m2", "centroid_x", "centroid_y"} <= set(f["properties"]) for f in found)
     assert baseline["regionmap"]["method"] == DEFAULT_METHOD
     assert baseline["regionmap"]["origin"] == [-1.0, -1.0, 0.0]
 
@@ -169,8 +169,8 @@ def test_bare_image_defaults_are_map_servers(client: TestClient) -> None:
 def test_origin_moves_the_regions(client: TestClient, baseline: dict[str, Any]) -> None:
     pgm = sample("floorplan", ".pgm")
     r = client.post("/v1/segment?origin=9,-1,0", content=pgm, headers={"content-type": PGM})
-    a = [f["properties"]["centroid"] for f in regions(baseline)]
-    b = [f["properties"]["centroid"] for f in regions(r.json())]
+    a = [(f["properties"]["centroid_x"], f["properties"]["centroid_y"]) for f in regions(baseline)]
+    b = [(f["properties"]["centroid_x"], f["properties"]["centroid_y"]) for f in regions(r.json())]
     assert np.allclose(np.array(b) - np.array(a), [10.0, 0.0])
 
 
@@ -193,7 +193,7 @@ def test_frame_pixel_gives_image_coordinates(client: TestClient) -> None:
     fc = client.post("/v1/segment?frame=pixel", files=form()).json()
     assert fc["regionmap"]["frame"] == "pixel"
     for f in regions(fc):
-        x0, y0, x1, y1 = f["properties"]["bbox"]
+        x0, y0, x1, y1 = f["bbox"]
         assert 0 <= x0 < x1 <= 540 and 0 <= y0 < y1 <= 340
 
 

@@ -166,7 +166,7 @@ def test_regions_geojson(client: TestClient) -> None:
     assert sorted(f["properties"]["id"] for f in feats) == list(range(1, 10))
     for f in feats:
         p = f["properties"]
-        assert f["id"] == f"region-{p['id']}" and p["region_id"] == p["id"]
+        assert f["id"] == p["id"] and "region_id" not in p  # one id, one name
         assert p["name"] is None and p["category"] is None
         assert f["geometry"]["type"] in ("Polygon", "MultiPolygon")
     ids = {f["properties"]["id"] for f in feats}
@@ -179,8 +179,8 @@ def test_regions_geojson(client: TestClient) -> None:
         list(CATEGORIES),
     )
     passages = [f for f in fc["features"] if f["properties"]["kind"] == "passage"]
-    assert passages and all(set(f["properties"]["regions"]) <= ids for f in passages)
-    assert all(set(f["properties"]["neighbours"]) <= ids for f in feats)
+    assert passages
+    assert all({f["properties"]["region_a"], f["properties"]["region_b"]} <= ids for f in passages)
     assert client.get(f"/v1/maps/{m['id']}/regions?frame=gps").status_code == 422
     assert client.get(f"/v1/maps/{m['id']}/regions?size=3").status_code == 422
 
@@ -368,8 +368,11 @@ def test_merge_then_split(client: TestClient) -> None:
     names, etag = _name_all(client, m["id"])
     feats, _ = regions(client, m["id"])
     corridor = max(feats, key=lambda f: f["properties"]["perimeter_m"] / f["properties"]["area_m2"] ** 0.5)
-    room = next(f for f in feats if f["properties"]["id"] in corridor["properties"]["neighbours"])
-    a, b = corridor["properties"]["id"], room["properties"]["id"]
+    a = corridor["properties"]["id"]
+    fc = client.get(f"/v1/maps/{m['id']}/regions").json()
+    pairs = [(f["properties"]["region_a"], f["properties"]["region_b"]) for f in fc["features"]
+             if f["properties"]["kind"] == "passage"]
+    b = next(y if x == a else x for x, y in pairs if a in (x, y))  # a room next to the corridor
     r = client.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [a, b]}, headers={"If-Match": etag})
     assert r.status_code == 200, r.text
     body = r.json()
@@ -395,12 +398,14 @@ def test_merge_and_split_errors(client: TestClient) -> None:
     feats, _ = regions(client, m["id"])
     rid = feats[0]["properties"]["id"]
     assert client.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [rid]}).status_code == 422
-    assert client.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [rid, rid]}).status_code == 422
+    r = client.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [rid, rid]})
+    assert r.status_code == 422 and f"got [{rid}, {rid}]" in r.json()["detail"]  # the ids sent
     assert client.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [rid, 999]}).status_code == 404
     # a plain room has no narrowing to split at
     room = min(feats, key=lambda f: f["properties"]["area_m2"])["properties"]["id"]
     r = client.post(f"/v1/maps/{m['id']}/regions/split", json={"region": room})
     assert (r.status_code, r.json()["type"]) == (422, "invalid_parameter")
+    assert r.json()["detail"].startswith(f"region {room} has no link")
     assert client.post(f"/v1/maps/{m['id']}/regions/split", json={"region": 999}).status_code == 404
 
 

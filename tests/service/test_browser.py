@@ -101,7 +101,7 @@ def _click_region(pg: Any, region_id: int, *, shift: bool = False) -> None:
           const f = window.regionmap.shown.features.find((f) => f.properties.id === rid);
           const svg = document.getElementById('map-view');
           const p = svg.createSVGPoint();
-          [p.x, p.y] = f.properties.label_point;
+          [p.x, p.y] = [f.properties.label_x, f.properties.label_y];
           const s = p.matrixTransform(svg.getScreenCTM());
           return [s.x, s.y];
         }""",
@@ -189,7 +189,11 @@ def test_merge_and_split(page: Any) -> None:
         ".map((f) => f.properties)"
     )
     corridor = max(feats, key=lambda p: p["perimeter_m"] / p["area_m2"] ** 0.5)
-    room = corridor["neighbours"][0]
+    pairs = page.evaluate(
+        "window.regionmap.shown.features.filter((f) => f.properties.kind === 'passage')"
+        ".map((f) => [f.properties.region_a, f.properties.region_b])"
+    )
+    room = next(b if a == corridor["id"] else a for a, b in pairs if corridor["id"] in (a, b))
     _click_region(page, corridor["id"])
     _click_region(page, room, shift=True)
     assert page.is_enabled("#merge-button")
@@ -200,8 +204,10 @@ def test_merge_and_split(page: Any) -> None:
     page.click("#split-button")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Split')")
     assert _count(page) == 9
-    # a room with no narrowing refuses to split, and says so
-    _click_region(page, room if room in _region_ids(page) else _region_ids(page)[-1])
+    # a room with no narrowing (the smallest one the edits left alone) refuses to split, and says so
+    plain = min((p for p in feats if p["id"] not in (corridor["id"], room)), key=lambda p: p["area_m2"])
+    assert plain["id"] in _region_ids(page)
+    _click_region(page, plain["id"])
     page.click("#split-button")
     page.wait_for_selector("#status.error")
 

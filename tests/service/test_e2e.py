@@ -95,7 +95,7 @@ def test_each_sample_map_gives_regions(server: Server, name: str) -> None:
         assert f["geometry"]["type"] in ("Polygon", "MultiPolygon")
         assert f["properties"]["area_m2"] > 0
         assert isinstance(f["properties"]["id"], int)
-        x0, y0, x1, y1 = f["properties"]["bbox"]
+        x0, y0, x1, y1 = f["bbox"]
         assert x0 < x1 and y0 < y1
     if name == "island":
         assert len(found) >= 2, "two separate free areas cannot be one region"

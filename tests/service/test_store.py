@@ -6,6 +6,7 @@ and sets it); without it those cases skip, except under CI, where a missing serv
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import threading
 from collections.abc import Iterator
@@ -66,8 +67,10 @@ def _regions(seg: Segmentation) -> list[Region]:
 
 
 def test_segmentation_round_trip(seg: Segmentation) -> None:
-    back = decode_segmentation(encode_segmentation(seg), seg.grid, method=seg.method, params=seg.params)
+    data, ids = encode_segmentation(seg), seg.region_ids
+    back = decode_segmentation(data, seg.grid, method=seg.method, params=seg.params, region_ids=ids)
     assert (back.label_raster == seg.label_raster).all() and back.label_raster.dtype == np.int32
+    assert (back.region_ids == seg.region_ids).all()
     assert (back.leaf_labels == seg.leaf_labels).all() and back.n_regions == seg.n_regions
     for field in ("row", "col", "size"):
         assert (getattr(back.leaves, field) == getattr(seg.leaves, field)).all()
@@ -88,7 +91,11 @@ def test_create_read_list(store: Store, seg: Segmentation) -> None:
     assert [m.id for m in store.list_maps(robot_id="tb3")] == [a.id]
     assert [m.id for m in store.list_maps(limit=1, offset=1)] == [b.id]
     lab = store.labelling(a.id)
-    assert [r.region_id for r in lab.regions] == list(range(1, 10))
+    # the stored ids are the segmentation's, by label, and come back on the stored segmentation
+    assert [r.region_id for r in lab.regions] == seg.region_ids.tolist()
+    assert sorted(seg.region_ids.tolist()) == list(range(1, 10))
+    store._cache.clear()
+    assert (store.labelling(a.id).segmentation.region_ids == seg.region_ids).all()
     assert (lab.segmentation.label_raster == seg.label_raster).all()
     assert (lab.segmentation.grid.cells == seg.grid.cells).all()
     assert lab.segmentation.grid.origin == seg.grid.origin
@@ -125,7 +132,8 @@ def test_set_region_and_versions(store: Store, seg: Segmentation) -> None:
 
 def test_replace_segmentation_keeps_history_and_checks_version(store: Store, seg: Segmentation) -> None:
     m = store.create_map(name="x", robot_id=None, segmentation=seg, source="s")
-    merged = merge_regions(seg, [0, 1])
+    merged = merge_regions(seg, seg.region_ids[:2].tolist())
+    merged = dataclasses.replace(merged, region_ids=np.arange(11, 11 + merged.n_regions))
     regions = [
         Region(10 + label, label, "merged" if label == 1 else None)
         for label in range(1, merged.n_regions + 1)
@@ -143,9 +151,15 @@ def test_replace_segmentation_keeps_history_and_checks_version(store: Store, seg
     lab = store.labelling(m.id)
     assert [r.region_id for r in lab.regions] == list(range(11, 19))
     assert (lab.segmentation.label_raster == merged.label_raster).all()
+    assert (lab.segmentation.region_ids == np.arange(11, 19)).all()
     with pytest.raises(VersionMismatchError):
         store.replace_segmentation(
             m.id, expected_version=1, reason="merge", segmentation=merged, regions=regions, next_region_id=30
+        )
+    with pytest.raises(ValueError, match="not the segmentation's region_ids"):  # one id per region
+        store.replace_segmentation(
+            m.id, expected_version=2, reason="merge", segmentation=merged, regions=regions[::-1][:1],
+            next_region_id=30,
         )
 
 
