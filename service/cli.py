@@ -17,9 +17,9 @@ from typing import Any
 from segmentation import DEFAULT_METHOD, METHODS, RegionMapError, load_map
 
 from . import jobs
+from .formats import DEFAULT_FORMAT, FORMATS, OUTPUT_PARAMS, get_format
 from .params import (
     LOAD_PARAMS,
-    OUTPUT_PARAMS,
     describe_param,
     describe_variants,
     method_params,
@@ -109,11 +109,15 @@ def _write(target: str, data: bytes) -> None:
         raise CliError(f"cannot write {target}: {err.strerror}") from err
 
 
+def _export(fmt: str, seg: Any, options: Any) -> bytes:
+    return get_format(fmt).export(seg, {}, options.output)
+
+
 def cmd_segment(args: argparse.Namespace) -> int:
     options, seg = _segment_file(args)
-    _write(args.output, jobs.dump_geojson(jobs.feature_collection(seg, options)))
+    _write(args.output, _export(args.format, seg, options))
     if args.png:
-        _write(args.png, jobs.render(seg))
+        _write(args.png, _export("png", seg, options))
     where = "stdout" if args.output == "-" else args.output
     also = f" and {args.png}" if args.png else ""
     print(f"{args.map}: {seg.n_regions} regions ({seg.method}) -> {where}{also}", file=sys.stderr)
@@ -121,8 +125,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    _, seg = _segment_file(args)
-    _write(args.output, jobs.render(seg))
+    options, seg = _segment_file(args)
+    _write(args.output, _export("png", seg, options))
     print(f"{args.map}: {seg.n_regions} regions ({seg.method}) -> {args.output}", file=sys.stderr)
     return 0
 
@@ -275,11 +279,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
-    seg = _add_map_command(sub, "segment", "segment a map file into regions (GeoJSON)",
+    seg = _add_map_command(sub, "segment", "segment a map file into regions (GeoJSON, or --format)",
                            "Segment a map into regions and write them as an RFC 7946 GeoJSON "
-                           "FeatureCollection.")
-    seg.add_argument("-o", "--output", default="-", metavar="OUT.geojson",
-                     help="where to write the GeoJSON (default: stdout)")
+                           "FeatureCollection, or in another --format.")
+    seg.add_argument("-o", "--output", default="-", metavar="OUT",
+                     help="where to write the regions (default: stdout)")
+    seg.add_argument("--format", default=DEFAULT_FORMAT, choices=sorted(FORMATS),
+                     help="; ".join(f"{f.name}: {f.description}" for f in FORMATS.values())
+                     + f" (default {DEFAULT_FORMAT})")
     seg.add_argument("--png", metavar="OUT.png", default=None, help="also draw the regions into this PNG")
     _add_param_options(seg)
     seg.set_defaults(run=cmd_segment)

@@ -12,11 +12,11 @@ import json
 from dataclasses import dataclass
 from typing import Any, Literal
 
-import polygons
 from segmentation import LoadParameters, OccupancyGrid, Segmentation, segment
 from segmentation.errors import MapFormatError
 from segmentation.io import grid_from_image, grid_from_occupancy_json
 
+from .formats import DEFAULT_FORMAT, get_format
 from .params import Options
 
 __all__ = [
@@ -27,11 +27,7 @@ __all__ = [
     "GridJob",
     "segment_stored_grid",
     "run_segmentation",
-    "feature_collection",
-    "dump_geojson",
-    "render",
-    "geojson_bytes",
-    "png_bytes",
+    "export",
     "warm_up",
 ]
 
@@ -47,12 +43,13 @@ class MapSource:
 
 @dataclass(frozen=True)
 class Job:
-    """One request's work: the map, what to compute, and the service limits."""
+    """One request's work: the map, what to compute, the output format, and the service limits."""
 
     source: MapSource
     options: Options
     max_pixels: int
     max_leaves: int | None = None
+    format: str = DEFAULT_FORMAT
 
 
 def load_grid(source: MapSource, *, max_pixels: int) -> OccupancyGrid:
@@ -92,32 +89,9 @@ def run_segmentation(job: Job) -> Segmentation:
     return segment_grid(grid, job.options, max_leaves=job.max_leaves)
 
 
-def feature_collection(seg: Segmentation, options: Options) -> dict[str, Any]:
-    """The RFC 7946 FeatureCollection of a segmentation, shaped by ``options``."""
-    return polygons.to_feature_collection(
-        seg, frame=options.frame, simplify_m=options.simplify_m, convex_parts=options.convex_parts
-    )
-
-
-def dump_geojson(fc: dict[str, Any]) -> bytes:
-    """Compact UTF-8 GeoJSON text of a FeatureCollection (NaN and infinity refused, as RFC 8259 asks)."""
-    return json.dumps(fc, separators=(",", ":"), allow_nan=False).encode()
-
-
-def render(seg: Segmentation) -> bytes:
-    """The regions of ``seg`` drawn over its map, as PNG bytes."""
-    return bytes(polygons.render_png(seg))
-
-
-def geojson_bytes(job: Job) -> bytes:
-    """The job's regions as GeoJSON text (UTF-8), ready to send."""
-    seg = run_segmentation(job)
-    return dump_geojson(feature_collection(seg, job.options))
-
-
-def png_bytes(job: Job) -> bytes:
-    """The job's regions drawn over the map, as PNG bytes."""
-    return render(run_segmentation(job))
+def export(job: Job) -> bytes:
+    """The job's map segmented and exported in the job's format, ready to send."""
+    return get_format(job.format).export(run_segmentation(job), {}, job.options.output)
 
 
 def warm_up() -> bool:

@@ -8,20 +8,19 @@ their names, and :func:`apply_edit`, which carries the names onto a new segmenta
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-import polygons
 from segmentation import Segmentation
-from segmentation.carryover import Plan, Region, plan_regions
+from segmentation.carryover import Plan, plan_regions
 
 from .caches import SHAPES
+from .formats import RegionNames, geojson
 from .params import parse_output_options
 from .store import CATEGORIES, Labelling, MapInfo, Store
 
-__all__ = ["map_public", "shapes", "with_names", "labelling_fc", "apply_edit"]
+__all__ = ["map_public", "region_names", "labelling_fc", "apply_edit"]
 
 
 def map_public(info: MapInfo) -> dict[str, Any]:
@@ -48,32 +47,21 @@ def map_public(info: MapInfo) -> dict[str, Any]:
     }
 
 
-def shapes(seg: Segmentation, options: dict[str, Any]) -> dict[str, Any]:
-    """The polygons' FeatureCollection of ``seg``, shaped by the output ``options``."""
-    return polygons.to_feature_collection(
-        seg, frame=options["frame"], simplify_m=options["simplify_m"], convex_parts=options["convex_parts"]
-    )
+def region_names(lab: Labelling) -> dict[int, RegionNames]:
+    """What a person said each region of the map is, by region id."""
+    return {r.region_id: RegionNames(r.name, r.category) for r in lab.regions}
 
 
-def with_names(fc: dict[str, Any], regions: Iterable[Region], meta: dict[str, Any]) -> dict[str, Any]:
-    """The FeatureCollection with each region's stored name and category (by region id), and ``meta``."""
-    by_id = {r.region_id: r for r in regions}
-    features = []
-    for f in fc["features"]:
-        if f["properties"].get("kind") == "region":
-            r = by_id[f["properties"]["id"]]
-            f = {**f, "properties": {**f["properties"], "name": r.name, "category": r.category}}
-        features.append(f)
-    info = {**fc["regionmap"], **meta, "categories": list(CATEGORIES)}
-    return {**fc, "features": features, "regionmap": info}
+def _meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
+    return {**fc, "regionmap": {**fc["regionmap"], **meta, "categories": list(CATEGORIES)}}
 
 
 def labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
     """The map's regions with their stored ids, names and categories, as GeoJSON."""
-    key = (*lab.cache_key, options["frame"], options["simplify_m"], options["convex_parts"])
-    fc = SHAPES.get(key, lambda: shapes(lab.segmentation, options))
+    key = (*lab.cache_key, *(options[p.name] for p in geojson.PARAMS))
+    fc = SHAPES.get(key, lambda: geojson.feature_collection(lab.segmentation, options))
     meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
-    return with_names(fc, [r.as_region() for r in lab.regions], meta)
+    return _meta(geojson.with_names(fc, region_names(lab)), meta)
 
 
 def _report(plan: Plan) -> dict[str, Any]:
@@ -130,7 +118,8 @@ def apply_edit(
     old_ids = {r.region_id for r in old_regions}
     created = [r.region_id for r in plan.regions if r.region_id not in old_ids]
     if dry_run:
-        fc = shapes(new, options or parse_output_options([]))
+        fc = geojson.feature_collection(new, options or parse_output_options([]))
+        names = {r.region_id: RegionNames(r.name, r.category) for r in plan.regions}
         meta = {
             "map_id": lab.map.id,
             "version": lab.map.version,
@@ -141,7 +130,7 @@ def apply_edit(
             "map": None,
             "names": _report(plan),
             "created": created,
-            "regions": with_names(fc, plan.regions, meta),
+            "regions": _meta(geojson.with_names(fc, names), meta),
         }
     info = store.replace_segmentation(
         lab.map.id,

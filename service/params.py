@@ -3,7 +3,8 @@
 The HTTP routes and the command line share this module, so a parameter has one
 spelling, one type, one range and one error message everywhere. Method parameters
 come from the registry (:data:`segmentation.METHODS`) and are checked by
-:meth:`segmentation.Method.resolve`; the output and map-load parameters are declared
+:meth:`segmentation.Method.resolve`; the output parameters come from the output
+formats (:data:`service.formats.OUTPUT_PARAMS`); the map-load parameters are declared
 here with the same :class:`segmentation.Param` descriptor.
 """
 
@@ -16,6 +17,8 @@ from typing import Any
 
 from segmentation import DEFAULT_METHOD, METHODS, LoadParameters, MapMode, Param, get_method
 from segmentation.errors import MapFormatError, ParameterError
+
+from .formats import OUTPUT_PARAMS
 
 __all__ = [
     "OUTPUT_PARAMS",
@@ -30,17 +33,6 @@ __all__ = [
     "describe_param",
     "describe_variants",
 ]
-
-OUTPUT_PARAMS: tuple[Param, ...] = (
-    Param("frame", kind=str, default="map", description="coordinates of the GeoJSON: map = metres in the "
-          "map frame (the YAML's origin and resolution applied, as RViz shows it), pixel = image pixels "
-          "(x right, y down, top-left corner 0,0)", choices=("map", "pixel")),
-    Param("simplify_m", kind=float, default=None, description="simplify region outlines by this tolerance "
-          "(Visvalingam-Whyatt, shared boundaries once); unset keeps the exact cell boundaries", unit="m",
-          minimum=0.0, maximum=1e6, nullable=True),
-    Param("convex_parts", kind=bool, default=False, description="also give each region's convex parts "
-          "(rectangles), as properties.convex_parts (a MultiPolygon)"),
-)
 
 LOAD_PARAMS: tuple[Param, ...] = (
     Param("resolution", kind=float, default=0.05, description="map resolution of a bare image (the "
@@ -66,13 +58,14 @@ _NULL = ("", "none", "null")
 
 @dataclass(frozen=True)
 class Options:
-    """What a request asks for besides the map: the method, its parameters and the output shape."""
+    """What a request asks for besides the map: the method, its parameters and the output options.
+
+    ``output`` holds every output parameter (:data:`OUTPUT_PARAMS`), defaults filled in.
+    """
 
     method: str = DEFAULT_METHOD
     params: dict[str, Any] = field(default_factory=dict)
-    frame: str = "map"
-    simplify_m: float | None = None
-    convex_parts: bool = False
+    output: dict[str, Any] = field(default_factory=lambda: {p.name: p.default for p in OUTPUT_PARAMS})
 
 
 def method_params() -> dict[str, list[tuple[Param, list[str]]]]:
@@ -219,11 +212,11 @@ def parse_options(
     params = method.resolve(typed)
     defaults = {p.name: p.default for p in OUTPUT_PARAMS}
     defaults.update(output)
-    return Options(method=method.name, params=params, **defaults), load
+    return Options(method=method.name, params=params, output=defaults), load
 
 
 def parse_output_options(items: Iterable[tuple[str, str]]) -> dict[str, Any]:
-    """The output parameters (``frame``, ``simplify_m``, ``convex_parts``) of a query, defaults filled in.
+    """The output parameters (:data:`OUTPUT_PARAMS`) of a query, defaults filled in.
 
     Raises
     ------

@@ -47,10 +47,19 @@ class LimitsPublic(BaseModel):
     worker_memory_mb: int = Field(description="address-space cap of each worker, MiB, 0 = none (413 above)")
 
 
+class FormatPublic(BaseModel):
+    name: str
+    media_type: str
+    route: str = Field(description="POST a map here to get it in this format")
+    description: str
+    params: list[str] = Field(description="the output parameters it reads")
+
+
 class MethodsPublic(BaseModel):
     default_method: str
     methods: list[MethodPublic]
-    output_params: list[ParamPublic] = Field(description="query parameters shaping the GeoJSON")
+    output_params: list[ParamPublic] = Field(description="query parameters shaping the output (all formats')")
+    formats: list[FormatPublic] = Field(description="the output formats, each with its route")
     load_params: list[ParamPublic] = Field(
         description="map_server load parameters of a bare image (a map YAML carries its own)"
     )

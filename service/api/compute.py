@@ -1,7 +1,9 @@
-"""The computing routes: POST /v1/segment (GeoJSON), POST /v1/render (PNG), GET /v1/methods."""
+"""The computing routes: a POST per output format (/v1/segment: GeoJSON, /v1/render: PNG); GET /v1/methods."""
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Awaitable, Callable
 from typing import Any
 
 from fastapi import APIRouter, Request
@@ -11,9 +13,10 @@ from segmentation import DEFAULT_METHOD, METHODS
 
 from .. import jobs
 from ..errors import responses
+from ..formats import FORMATS, OUTPUT_PARAMS, OutputFormat
 from ..inputs import ACCEPTED_MEDIA_TYPES, read_job
 from ..openapi import map_route_extra
-from ..params import LOAD_PARAMS, OUTPUT_PARAMS
+from ..params import LOAD_PARAMS
 from ..schemas import MethodsPublic
 from .deps import NEEDS_TOKEN, PoolDep, StateDep
 
@@ -23,39 +26,31 @@ router = APIRouter(prefix="/v1", tags=["regions"])
 _ERRORS = responses(401, 403, 408, 413, 415, 422, 503)
 
 
-@router.post(
-    "/segment",
-    summary="Segment a map into regions (GeoJSON)",
-    response_class=Response,
-    responses={200: {"content": {"application/geo+json": {}},
-                     "description": "RFC 7946 FeatureCollection, one Feature per region"}, **_ERRORS},
-    openapi_extra=map_route_extra(),
-    dependencies=NEEDS_TOKEN,
-)
-async def segment_map(request: Request, state: StateDep, pool: PoolDep) -> Response:
-    """Segment an occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a
-    nav_msgs/OccupancyGrid as JSON) into regions, answered as a GeoJSON FeatureCollection."""
-    job = await read_job(request, state.settings)
-    body = await pool.run(jobs.geojson_bytes, job, timeout_s=state.settings.request_timeout_s,
-                          gone=request.is_disconnected)
-    return Response(body, media_type="application/geo+json")
+def _export_route(fmt: OutputFormat) -> Callable[..., Awaitable[Response]]:
+    async def export_map(request: Request, state: StateDep, pool: PoolDep) -> Response:
+        job = dataclasses.replace(await read_job(request, state.settings), format=fmt.name)
+        body = await pool.run(jobs.export, job, timeout_s=state.settings.request_timeout_s,
+                              gone=request.is_disconnected)
+        return Response(body, media_type=fmt.media_type)
+
+    export_map.__doc__ = (f"Segment an occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a "
+                          f"nav_msgs/OccupancyGrid as JSON) into regions, answered as {fmt.description} "
+                          f"({fmt.media_type}).")
+    return export_map
 
 
-@router.post(
-    "/render",
-    summary="Segment a map and draw the regions (PNG)",
-    response_class=Response,
-    responses={200: {"content": {"image/png": {}}, "description": "the map with its regions coloured"},
-               **_ERRORS},
-    openapi_extra=map_route_extra(),
-    dependencies=NEEDS_TOKEN,
-)
-async def render_map(request: Request, state: StateDep, pool: PoolDep) -> Response:
-    """Same input and parameters as /v1/segment; answers a PNG picture of the regions."""
-    job = await read_job(request, state.settings)
-    body = await pool.run(jobs.png_bytes, job, timeout_s=state.settings.request_timeout_s,
-                          gone=request.is_disconnected)
-    return Response(body, media_type="image/png")
+for _fmt in FORMATS.values():  # one route per output format, all with the same input and parameters
+    router.add_api_route(
+        _fmt.route,
+        _export_route(_fmt),
+        methods=["POST"],
+        name=f"{_fmt.name}_export",
+        summary=_fmt.summary,
+        response_class=Response,
+        responses={200: {"content": {_fmt.media_type: {}}, "description": _fmt.description}, **_ERRORS},
+        openapi_extra=map_route_extra(),
+        dependencies=NEEDS_TOKEN,
+    )
 
 
 @router.get("/methods", summary="Methods, parameters and limits", response_model=MethodsPublic,
@@ -68,6 +63,9 @@ def list_methods(state: StateDep) -> dict[str, Any]:
         "methods": [{"name": m.name, "description": m.description, "params": [p.describe() for p in m.params]}
                     for m in METHODS.values()],
         "output_params": [p.describe() for p in OUTPUT_PARAMS],
+        "formats": [{"name": f.name, "media_type": f.media_type, "route": f"/v1{f.route}",
+                     "description": f.description, "params": [p.name for p in f.params]}
+                    for f in FORMATS.values()],
         "load_params": [p.describe() for p in LOAD_PARAMS],
         "media_types": list(ACCEPTED_MEDIA_TYPES),
         "limits": state.settings.limits(),

@@ -1,4 +1,4 @@
-"""The stored maps: POST/GET /v1/maps, GET/DELETE /v1/maps/{id}, its picture, and the categories.
+"""The stored maps: POST/GET /v1/maps, GET/DELETE /v1/maps/{id}, its picture and exports, the categories.
 
 Upload takes the same bodies and query as ``POST /v1/segment``, plus ``name`` and
 ``robot_id``; the map is segmented and stored, every region unnamed. Every write bumps
@@ -12,6 +12,7 @@ from typing import Annotated, Any
 from urllib.parse import urlencode
 
 from fastapi import APIRouter, Query, Request, Response
+from fastapi import Path as FastApiPath
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse
 
@@ -20,10 +21,12 @@ from segmentation import ParameterError
 
 from ..caches import PLAIN_PICTURES
 from ..errors import responses
+from ..formats import FORMATS, get_format, png
 from ..inputs import media_type, read_job
 from ..jobs import run_segmentation
-from ..labelling import map_public
+from ..labelling import map_public, region_names
 from ..maps_schemas import CategoriesPublic, MapListPublic, MapPublic
+from ..params import parse_output_options
 from ..preconditions import etag, if_match
 from ..store import CATEGORIES
 from .deps import MAX_ID, NEEDS_TOKEN, MapId, PoolDep, StateDep, StoreDep
@@ -31,6 +34,7 @@ from .deps import MAX_ID, NEEDS_TOKEN, MapId, PoolDep, StateDep, StoreDep
 __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["maps"])
+FormatName = Annotated[str, FastApiPath(description=f"an output format: one of {sorted(FORMATS)}")]
 _MAP_QUERY = ("name", "robot_id")
 
 
@@ -138,9 +142,8 @@ def get_image(
     lab = store.labelling(map_id)
     seg = lab.segmentation
     if regions:
-        names = {r.region_id: r.name or f"#{r.region_id}" for r in lab.regions}
-        png = polygons.render_png(seg, names=names, scale=scale, show_labels=labels)
-        return Response(bytes(png), media_type="image/png", headers=etag(lab.map.version))
+        picture = png.picture(seg, region_names(lab), scale=scale, show_labels=labels)
+        return Response(picture, media_type="image/png", headers=etag(lab.map.version))
     plain = PLAIN_PICTURES.get(
         (lab.store_key, map_id, scale),
         lambda: bytes(
@@ -153,6 +156,23 @@ def get_image(
     return Response(
         plain, media_type="image/png", headers={"Cache-Control": "public, max-age=86400, immutable"}
     )
+
+
+@router.get(
+    "/maps/{map_id:int}/export/{format_name}",
+    summary="The map's regions in an output format, with their names",
+    response_class=Response,
+    responses={200: {"content": {f.media_type: {} for f in FORMATS.values()}}, **responses(404, 422)},
+)
+def export_map(map_id: MapId, format_name: FormatName, request: Request, store: StoreDep) -> Response:
+    """The stored regions, keyed by their ids and with their names and categories, in any format of
+    ``GET /v1/methods`` (``formats``); the query takes the output parameters. The ETag is the map's
+    version."""
+    fmt = get_format(format_name)
+    options = parse_output_options(request.query_params.multi_items())
+    lab = store.labelling(map_id)
+    body = fmt.export(lab.segmentation, region_names(lab), options)
+    return Response(body, media_type=fmt.media_type, headers=etag(lab.map.version))
 
 
 @router.delete(

@@ -15,8 +15,8 @@ import pytest
 
 from polygons import to_feature_collection
 from segmentation import load_map, segment
-from segmentation.carryover import Region
-from service.labelling import with_names
+from service.formats import RegionNames
+from service.formats.geojson import with_names
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 OGRINFO, OGR2OGR = shutil.which("ogrinfo"), shutil.which("ogr2ogr")
@@ -28,9 +28,9 @@ pytestmark = pytest.mark.skipif(
 def _stored(fc: dict[str, Any]) -> dict[str, Any]:
     """As GET /v1/maps/{id}/regions answers it: with names and categories, some of them unset."""
     ids = [f["id"] for f in fc["features"] if f["properties"]["kind"] == "region"]
-    regions = [Region(rid, k + 1, f"room {rid}" if rid % 2 else None, "office" if rid % 3 else None)
-               for k, rid in enumerate(ids)]
-    return with_names(fc, regions, {"map_id": 1, "version": 1, "revision": 1})
+    names = {r: RegionNames(f"room {r}" if r % 2 else None, "office" if r % 3 else None) for r in ids}
+    fc = with_names(fc, names)
+    return {**fc, "regionmap": {**fc["regionmap"], "map_id": 1, "version": 1, "categories": ["office"]}}
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:

@@ -33,6 +33,14 @@ def test_segment_yaml_writes_geojson_and_png(tmp_path: Path) -> None:
     assert "regions" in r.stderr and r.stderr.count("\n") == 1  # one summary line
 
 
+def test_segment_in_another_format() -> None:
+    r = subprocess.run([EXE or "regionmap", "segment", str(SAMPLES / "island.yaml"), "--format", "png"],
+                       capture_output=True, timeout=120, check=False)
+    assert r.returncode == 0 and r.stdout.startswith(b"\x89PNG\r\n\x1a\n"), r.stderr
+    bad = run("segment", str(SAMPLES / "island.yaml"), "--format", "kml")
+    assert bad.returncode == 2 and "invalid choice: 'kml'" in bad.stderr
+
+
 def test_segment_to_stdout_with_parameters() -> None:
     r = run("segment", str(SAMPLES / "island.yaml"), "--method", "spectral", "--k", "3", "--frame", "pixel")
     assert r.returncode == 0, r.stderr
