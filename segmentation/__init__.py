@@ -18,10 +18,11 @@ from .io import LoadParameters, MapMode, load_map
 from .methods.base import Method
 from .param import Param
 from .pipeline import resegment, segment
-from .registry import DEFAULT_METHOD, METHODS, get_method
+from .registry import ALIASES, DEFAULT_METHOD, METHODS, get_method
 from .result import Leaves, Segmentation, Tree
 
 __all__ = [
+    "ALIASES",
     "DEFAULT_METHOD",
     "METHODS",
     "Method",

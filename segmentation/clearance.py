@@ -1,4 +1,4 @@
-"""Free-space clearance fused into the cell graph: the ``mi_clearance`` method's extra information.
+"""Free-space clearance on the cell graph: what the ``clearance`` method's links and cut use.
 
 The paper proposes fusing further information into the MI graph. Doorways are
 narrow: the clearance (distance to the nearest obstacle, metres) along the common

@@ -39,7 +39,7 @@ class Tree:
     ``edges`` is ``(m, 2)`` leaf indices with ``edges[:, 0] < edges[:, 1]``, sorted by
     decreasing ``weights`` (bits for MI, metres for clearance), ties by edge indices;
     ``m = n - c`` for n leaves in c connected components. ``node_weights`` holds a
-    per-node value the cut needs (the peak clearance for ``mi_clearance``), or None.
+    per-node value the cut needs (the peak clearance for ``clearance``), or None.
     """
 
     edges: NDArray[np.int64]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from segmentation import DEFAULT_METHOD, METHODS, Param
+from segmentation import ALIASES, DEFAULT_METHOD, METHODS, Param
 
 from .params import LOAD_PARAMS, OUTPUT_PARAMS, describe_range, describe_variants, method_params
 
@@ -46,8 +46,9 @@ def _parameters() -> list[dict[str, Any]]:
     method = {
         "name": "method", "in": "query", "required": False,
         "description": "segmentation method: "
-                       + "; ".join(f"{m.name} = {m.description}" for m in METHODS.values()),
-        "schema": {"type": "string", "enum": sorted(METHODS), "default": DEFAULT_METHOD},
+                       + "; ".join(f"{m.name} = {m.description}" for m in METHODS.values())
+                       + "".join(f" ({a} is another name of {n})" for a, n in ALIASES.items()),
+        "schema": {"type": "string", "enum": sorted([*METHODS, *ALIASES]), "default": DEFAULT_METHOD},
     }
     out = [method]
     for variants in method_params().values():

@@ -32,6 +32,7 @@ class ParamPublic(BaseModel):
 
 
 class MethodPublic(BaseModel):
+    aliases: list[str] = Field(default_factory=list, description="other names accepted for it")
     name: str
     description: str
     params: list[ParamPublic]

@@ -26,8 +26,10 @@ class Method:
     """A registered method: a labelling function over the cell graph and its parameters.
 
     ``label(graph, params)`` gives the region index of every leaf (before noise removal)
-    and the tree it cut, if any; ``recut(tree, params)`` re-cuts that tree at other
-    parameters (None for a method without a tree).
+    and the tree it cut, if any, and records the time of each stage it runs, named after
+    what the stage computes, in ``graph.timings``; ``recut(tree, params)`` re-cuts that tree
+    at other parameters (None for a method without a tree). ``aliases`` are other names
+    :func:`segmentation.get_method` accepts for it (former names).
     """
 
     name: str
@@ -35,6 +37,7 @@ class Method:
     params: tuple[Param, ...]
     label: Labeller
     recut: Recutter | None = None
+    aliases: tuple[str, ...] = ()
 
     def defaults(self) -> dict[str, Any]:
         return {p.name: p.default for p in self.params}

@@ -60,8 +60,8 @@ def list_methods(state: StateDep) -> dict[str, Any]:
     parameters, the accepted media types and this server's limits."""
     return {
         "default_method": DEFAULT_METHOD,
-        "methods": [{"name": m.name, "description": m.description, "params": [p.describe() for p in m.params]}
-                    for m in METHODS.values()],
+        "methods": [{"name": m.name, "aliases": list(m.aliases), "description": m.description,
+                     "params": [p.describe() for p in m.params]} for m in METHODS.values()],
         "output_params": [p.describe() for p in OUTPUT_PARAMS],
         "formats": [{"name": f.name, "media_type": f.media_type, "route": f"/v1{f.route}",
                      "description": f.description, "params": [p.name for p in f.params]}

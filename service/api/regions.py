@@ -132,22 +132,18 @@ async def resegment_map(
     lab = await run_in_threadpool(store.labelling, map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
     old = lab.segmentation
-    method = body.method or old.method
-    spec = get_method(method)
-    keep = (
-        {k: v for k, v in old.params.items() if k in {p.name for p in spec.params}}
-        if method == old.method
-        else {}
-    )
+    spec = get_method(body.method or old.method)
+    same_method = spec.name == get_method(old.method).name  # a stored map may carry a method's alias
+    keep = {k: v for k, v in old.params.items() if k in {p.name for p in spec.params}} if same_method else {}
     params = spec.resolve({**keep, **body.params})
     if (
-        method == old.method
+        same_method
         and old.tree is not None
         and {k for k in params if params[k] != keep.get(k)} <= {"threshold"}
     ):
         new = await run_in_threadpool(resegment, old, threshold=params["threshold"])
     else:
-        job = GridJob(old.grid, method, params, state.settings.max_leaves)
+        job = GridJob(old.grid, spec.name, params, state.settings.max_leaves)
         new = await pool.run(segment_stored_grid, job, timeout_s=state.settings.request_timeout_s)
     return await run_in_threadpool(
         apply_edit, store, lab, new, reason="resegment", expected=expected, dry_run=body.dry_run,

@@ -19,13 +19,14 @@ import subprocess
 import sys
 import time
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import polygons
-from segmentation import OccupancyGrid, load_map, segment
+from segmentation import DEFAULT_METHOD, OccupancyGrid, load_map, segment
 from segmentation.grid import UNKNOWN
 from segmentation.metrics import changed_fraction
 
@@ -33,8 +34,10 @@ from .benchmark import find_maps, load_benchmark_image
 
 __all__ = ["stage_timings", "scaling", "stability", "office_floor"]
 
-STAGES = ("load", "quadtree", "graph", "mi", "tree", "cut", "merge", "raster", "polygons", "geojson")
-SAMPLES = Path(__file__).resolve().parent / "samples"
+# the link-weighing stage is named after what it computes: clearance (the default) or mi
+STAGES = ("load", "quadtree", "graph", "clearance", "mi", "spectral", "tree", "cut", "merge", "raster",
+          "polygons", "geojson")
+SAMPLES = Path(str(resources.files("service") / "samples"))
 
 
 def _timed_run(path: Path, method: str, params: Mapping[str, Any]) -> dict[str, float]:
@@ -56,7 +59,7 @@ def _timed_run(path: Path, method: str, params: Mapping[str, Any]) -> dict[str, 
 def stage_timings(
     folder: str | Path,
     *,
-    method: str = "mi_clearance",
+    method: str = DEFAULT_METHOD,
     params: Mapping[str, Any] | None = None,
     repeat: int = 3,
 ) -> dict[str, dict[str, float]]:
@@ -119,10 +122,10 @@ def scaling(points: list[tuple[int, float]], *, spectral_up_to: int = 2) -> list
     for tiles, cell in points:
         rows.append(
             {
-                "method": "mi_clearance",
+                "method": DEFAULT_METHOD,
                 "tiles": tiles,
                 "min_cell_m": cell,
-                **scaling_child(tiles, cell, "mi_clearance", None),
+                **scaling_child(tiles, cell, DEFAULT_METHOD, None),
             }
         )
         if tiles <= spectral_up_to:
@@ -159,7 +162,7 @@ def _anchor_moved(grid: OccupancyGrid, left: int, top: int) -> OccupancyGrid:
 def stability(
     folder: str | Path,
     *,
-    method: str = "mi_clearance",
+    method: str = DEFAULT_METHOD,
     params: Mapping[str, Any] | None = None,
     left: int = 5,
     top: int = 3,

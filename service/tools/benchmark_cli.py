@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from segmentation import METHODS, RegionMapError
+from segmentation import ALIASES, DEFAULT_METHOD, METHODS, RegionMapError
 
 from . import bench
 from .benchmark import evaluate, find_maps, leave_one_out, print_results, results_json
@@ -35,6 +35,11 @@ def _params(values: list[str] | None) -> dict[str, Any]:
     return out
 
 
+def _method(name: str) -> str:
+    """A method name, an alias resolved to the method it names."""
+    return ALIASES.get(name, name)
+
+
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``evaluate`` and ``bench`` sub-commands to the ``regionmap`` parser."""
     ev = sub.add_parser(
@@ -48,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "beside it.",
     )
     ev.add_argument("dataset", type=Path, metavar="DATASET_DIR")
-    ev.add_argument("--method", default="mi_clearance", choices=sorted(METHODS))
+    ev.add_argument("--method", default=DEFAULT_METHOD, type=_method, choices=sorted(METHODS))
     ev.add_argument("--param", action="append", metavar="NAME=VALUE", help="a method parameter (repeatable)")
     ev.add_argument("--variants", default="plain,furnished", help="comma-separated: plain, furnished")
     ev.add_argument(
@@ -60,7 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     ev.add_argument(
         "--loo",
         action="store_true",
-        help="leave-one-out choice of threshold and door_max_m (mi_clearance) or threshold (mi)",
+        help="leave-one-out choice of threshold and door_max_m (clearance) or threshold (mi)",
     )
     ev.set_defaults(run=_evaluate)
 
@@ -73,7 +78,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "region when the map is shifted by 5 px left and 3 px top.",
     )
     be.add_argument("dataset", type=Path, metavar="DATASET_DIR", nargs="?")
-    be.add_argument("--method", default="mi_clearance", choices=sorted(METHODS))
+    be.add_argument("--method", default=DEFAULT_METHOD, type=_method, choices=sorted(METHODS))
     be.add_argument("--param", action="append", metavar="NAME=VALUE")
     be.add_argument("--scaling", action="store_true")
     be.add_argument("--stability", action="store_true")
@@ -89,7 +94,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     if args.loo:
         grid = (
             {"threshold": [0.6, 0.7, 0.8], "door_max_m": [1.5, 1.8, 2.2]}
-            if args.method == "mi_clearance"
+            if args.method == "clearance"
             else {"threshold": [1.6, 1.8, 2.0, 2.2, 2.4]}
         )
         out = leave_one_out(args.dataset, method=args.method, grid=grid, base=params)

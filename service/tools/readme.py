@@ -29,8 +29,10 @@ def _default(p: Param) -> str:
 def parameter_tables() -> str:
     """Markdown: the methods, then method, output and bare-image parameters."""
     lines = ["| method | what it does |", "|---|---|"]
-    lines += [f"| `{m.name}`{' (default)' if m.name == DEFAULT_METHOD else ''} | {_cell(m.description)} |"
-              for m in METHODS.values()]
+    for m in METHODS.values():
+        default = " (default)" if m.name == DEFAULT_METHOD else ""
+        aliases = "".join(f"; also accepted as `{a}`" for a in m.aliases)
+        lines.append(f"| `{m.name}`{default} | {_cell(m.description)}{aliases} |")
     lines += ["", "Method parameters (where methods differ, one row per variant):", "",
               "| parameter | methods | default | accepts | meaning |", "|---|---|---|---|---|"]
     for name, variants in method_params().items():

@@ -1,5 +1,6 @@
 """One contract suite for every method, plus the sample maps' doors."""
 
+import dataclasses
 from pathlib import Path
 
 import cv2
@@ -8,6 +9,8 @@ import pytest
 import scipy.sparse as sp
 
 from segmentation import (
+    ALIASES,
+    DEFAULT_METHOD,
     METHODS,
     OccupancyGrid,
     ParameterError,
@@ -124,6 +127,26 @@ def test_resegment_names_the_region_id_sent(region, match):
         resegment(seg, threshold=0.5, region=region)
 
 
+@pytest.mark.parametrize(
+    ("method", "stages"),
+    [
+        ("clearance", {"quadtree", "graph", "clearance", "tree", "cut", "merge", "raster"}),  # no MI at all
+        ("mi", {"quadtree", "graph", "mi", "tree", "cut", "merge", "raster"}),
+        ("spectral", {"quadtree", "graph", "spectral", "merge", "raster"}),
+    ],
+)
+def test_timing_keys_name_the_stages_that_ran(method, stages):
+    assert set(segment(two_rooms(), method=method, **method_kwargs(method)).timings) == stages
+
+
+def test_the_former_name_of_the_default_is_an_alias():
+    assert DEFAULT_METHOD == "clearance" and ALIASES == {"mi_clearance": "clearance"}
+    a, b = segment(two_rooms(), method="mi_clearance"), segment(two_rooms())
+    assert a.method == b.method == "clearance" and np.array_equal(a.label_raster, b.label_raster)
+    stored = dataclasses.replace(a, method="mi_clearance")  # a map stored under the former name
+    assert resegment(stored, threshold=0.5).method == "clearance"
+
+
 def test_unknown_method_lists_known_ones():
     with pytest.raises(UnknownMethodError, match="known methods: .*mi.*spectral"):
         segment(two_rooms(), method="watershed")
@@ -152,15 +175,15 @@ def test_spectral_seed_reproducible_and_k_checked():
         segment(two_rooms(), method="spectral", k=10**5)
 
 
-@pytest.mark.parametrize("method", ["mi", "mi_clearance"])
+@pytest.mark.parametrize("method", ["mi", "clearance"])
 def test_resegment_is_a_hierarchy(method):
     grid = load_map(SAMPLES / "office_1000.yaml")
     seg = segment(grid, method=method)
-    lo = {"mi": 0.5, "mi_clearance": 0.05}[method]
+    lo = {"mi": 0.5, "clearance": 0.05}[method]
     coarse = resegment(seg, threshold=lo)
     assert coarse.n_regions <= seg.n_regions
     biggest = int(np.argmax(np.bincount(seg.leaf_labels[seg.leaf_labels >= 0])))
-    hi = {"mi": 3.0, "mi_clearance": 1.0}[method]
+    hi = {"mi": 3.0, "clearance": 1.0}[method]
     split = resegment(seg, threshold=hi, region=int(seg.region_ids[biggest]))
     # the paper's Fig. 7b: the MI tree splits the big region further; the clearance
     # cut may find no narrower passage inside it

@@ -441,11 +441,19 @@ def test_methods_lists_the_registry_and_the_limits(client: TestClient) -> None:
     assert [m["name"] for m in body["methods"]] == list(METHODS)
     for m in body["methods"]:
         assert m["params"] == [p.describe() for p in METHODS[m["name"]].params]
+        assert m["aliases"] == list(METHODS[m["name"]].aliases)
     assert {p["name"] for p in body["output_params"]} == {"frame", "simplify_m", "convex_parts"}
     assert {p["name"] for p in body["load_params"]} >= {"resolution", "origin", "negate", "mode"}
     assert body["limits"]["max_body_bytes"] == LIMITS["max_body_bytes"]
     assert body["limits"]["max_pixels"] == LIMITS["max_pixels"]
     assert "application/json" in body["media_types"]
+
+
+def test_the_former_name_of_the_default_still_works(client: TestClient, baseline: dict[str, Any]) -> None:
+    r = client.post("/v1/segment?method=mi_clearance", files=form())
+    assert r.status_code == 200, r.text
+    assert r.json()["regionmap"]["method"] == "clearance" == DEFAULT_METHOD
+    assert r.json()["features"] == baseline["features"]
 
 
 def test_openapi_documents_every_parameter(client: TestClient) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 from collections.abc import Iterator
@@ -347,6 +348,18 @@ def _check_against_rasters(before: dict[str, Any], after: dict[str, Any], report
     got = {k["region_id"]: k["region_id"] for k in report["kept"]}
     got |= {x["from_region"]: x["to_region"] for x in report["moved"]}
     assert got == expect
+
+
+def test_a_map_stored_under_the_former_method_name_recuts(client: TestClient) -> None:
+    m = upload(client)
+    store = client.app.state.regionmap.store.get()  # type: ignore[attr-defined]
+    seg = store.labelling(m["id"]).segmentation
+    former = dataclasses.replace(seg, method="mi_clearance")
+    old = store.create_map(name="old", robot_id=None, segmentation=former, source="image/png")
+    for body in ({"params": {"threshold": 0.5}}, {"method": "clearance", "params": {"threshold": 0.6}}):
+        r = client.post(f"/v1/maps/{old.id}/segmentation", json=body)
+        assert r.status_code == 200, r.text
+        assert r.json()["map"]["method"] == "clearance"
 
 
 def test_resegment_with_another_method_and_stale_etag(client: TestClient) -> None:

@@ -1,4 +1,11 @@
-"""The default method: a Chow-Liu tree of free-space clearance, cut at doors (``mi_clearance``)."""
+"""The default method (``clearance``): a Chow-Liu tree of free-space clearance, cut at doors.
+
+Each link of the cell graph weighs the clearance at its narrowest crossing (its bottleneck),
+and MI only when ``mi_weight`` is above 0 (by default it is 0: no MI is computed). The tree
+ranks links by that weight plus ``peak_weight`` times the larger peak clearance of the two
+cells; :func:`segmentation.clearance.persistence_cut` cuts it at the doors. ``mi_clearance``
+is an alias: maps stored, and clients written, with that name keep working.
+"""
 
 from __future__ import annotations
 
@@ -72,7 +79,7 @@ def label(g: Graph, p: dict[str, Any]) -> tuple[NDArray[np.int64], Tree | None]:
     tree = Tree(forest.edges, forest.weights, forest.n_nodes, node_weights=peak)
     t2 = time.perf_counter()
     labels = recut(tree, p)
-    g.timings.update(mi=t1 - t0, tree=t2 - t1, cut=time.perf_counter() - t2)
+    g.timings.update(clearance=t1 - t0, tree=t2 - t1, cut=time.perf_counter() - t2)
     return labels, tree
 
 
@@ -84,10 +91,11 @@ def recut(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
 
 
 METHOD = Method(
-    name="mi_clearance",
+    name="clearance",
     description="the default: quadtree cell graph whose links carry the free-space clearance at their "
-    "common edge (fused with MI), Chow-Liu tree, cut at passages narrow relative to both sides; small "
-    "clutter absorbed",
+    "common edge (plus MI only if mi_weight > 0), Chow-Liu tree ranked by clearance and peak "
+    "clearance, cut at passages narrow relative to both sides; small clutter absorbed",
+    aliases=("mi_clearance",),
     params=common_params(min_cell_m=0.2, clutter_m2=0.5) + PARAMS,
     label=label,
     recut=recut,
