@@ -1,4 +1,4 @@
-"""Regions and passages as an RFC 7946 GeoJSON FeatureCollection, and back to a raster.
+"""Regions and passages as an RFC 7946 GeoJSON FeatureCollection (rasterize.py reads it back).
 
 Coordinates are map-frame metres (``frame="map"``, the nav_msgs map frame, x right and
 y up) or image pixels (``frame="pixel"``: x right, y down, origin at the top-left corner

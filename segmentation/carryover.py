@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from .errors import ParameterError
 from .grid import NO_REGION
+from .result import Segmentation
 
 _DENSE_BINS = 1 << 24  # up to 16 M (old, new) label pairs are counted with one bincount
 
@@ -34,6 +35,7 @@ __all__ = [
     "overlaps",
     "carry_over",
     "carry_ids",
+    "derived_ids",
     "Region",
     "Plan",
     "plan_regions",
@@ -304,6 +306,13 @@ def carry_ids(
     fresh = np.flatnonzero(ids <= 0)
     ids[fresh] = next_region_id + np.arange(len(fresh))
     return ids
+
+
+def derived_ids(old: Segmentation, new: NDArray[np.integer], *, n_regions: int) -> NDArray[np.int64]:
+    """The ids of a labelling derived from ``old`` (re-cut, merged, split): :func:`carry_ids`, with
+    fresh ids above the largest id of ``old``."""
+    next_id = int(old.region_ids.max(initial=0)) + 1
+    return carry_ids(old.region_ids, old.label_raster, new, n_regions=n_regions, next_region_id=next_id)
 
 
 def plan_regions(

@@ -26,7 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from .carryover import carry_ids
+from .carryover import derived_ids
 from .errors import ParameterError
 from .grid import NO_REGION
 from .labels import canonical_labels, components
@@ -45,13 +45,7 @@ def _relabel(seg: Segmentation, leaf_tmp: NDArray[np.int64], raster_tmp: NDArray
     lut[leaf_tmp + 1] = leaf_labels + 1
     raster = lut[raster_tmp].astype(np.int32)
     n_regions = int(leaf_labels.max()) + 1
-    ids = carry_ids(
-        seg.region_ids,
-        seg.label_raster,
-        raster,
-        n_regions=n_regions,
-        next_region_id=int(seg.region_ids.max(initial=0)) + 1,
-    )
+    ids = derived_ids(seg, raster, n_regions=n_regions)
     return dataclasses.replace(
         seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=n_regions, timings={}, region_ids=ids
     )

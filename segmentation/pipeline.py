@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .carryover import carry_ids
+from .carryover import derived_ids
 from .cellgraph import Graph, build_graph
 from .errors import ParameterError
 from .grid import OccupancyGrid
@@ -34,7 +34,7 @@ def _finish(
     """Noise removal, the label raster and the result, from a method's labels.
 
     The regions get fresh ids, or with ``ids_from`` the ids of its regions that stay
-    (:func:`segmentation.carryover.carry_ids`).
+    (:func:`segmentation.carryover.derived_ids`).
     """
     t0 = time.perf_counter()
     area = (g.qt.leaves.size.astype(np.float64) * g.grid.resolution) ** 2
@@ -53,13 +53,7 @@ def _finish(
     if ids_from is None:
         ids = fresh_region_ids(raster, n_regions)
     else:
-        ids = carry_ids(
-            ids_from.region_ids,
-            ids_from.label_raster,
-            raster,
-            n_regions=n_regions,
-            next_region_id=int(ids_from.region_ids.max(initial=0)) + 1,
-        )
+        ids = derived_ids(ids_from, raster, n_regions=n_regions)
     return Segmentation(
         grid=g.grid,
         leaves=leaves,

@@ -57,6 +57,21 @@ def test_same_input_same_bytes():
     assert render_png(raster, grid, names={1: "hall"}) == render_png(raster.copy(), grid, names={1: "hall"})
 
 
+def _segmentation(raster, grid, region_ids):
+    """A Segmentation of two regions whose leaves are the labelled cells."""
+    rows, cols = np.nonzero(raster)
+    return Segmentation(
+        grid=grid,
+        leaves=Leaves(rows.astype(np.int64), cols.astype(np.int64), np.ones(rows.size, np.int64)),
+        leaf_labels=(raster[rows, cols] - 1).astype(np.int64),
+        label_raster=raster,
+        n_regions=2,
+        tree=None,
+        method="fake",
+        region_ids=np.array(region_ids),
+    )
+
+
 def test_region_colours_follow_the_palette_and_neighbours_differ():
     raster, grid = two_rooms(200, 300)
     img = decode(render_png(raster, grid, scale=1, show_labels=False, show_passages=False)).astype(int)
@@ -69,17 +84,7 @@ def test_region_colours_follow_the_palette_and_neighbours_differ():
 
 def test_colours_go_by_place_in_id_order_not_by_the_id_itself():
     raster, grid = two_rooms(200, 300)
-    rows, cols = np.nonzero(raster)
-    seg = Segmentation(
-        grid=grid,
-        leaves=Leaves(rows.astype(np.int64), cols.astype(np.int64), np.ones(rows.size, np.int64)),
-        leaf_labels=(raster[rows, cols] - 1).astype(np.int64),
-        label_raster=raster,
-        n_regions=2,
-        tree=None,
-        method="fake",
-        region_ids=np.array([41, 17]),  # a stored map's ids
-    )
+    seg = _segmentation(raster, grid, [41, 17])  # a stored map's ids
     img = decode(render_png(seg, scale=1, show_labels=False, show_passages=False)).astype(int)
     np.testing.assert_array_equal(img[20, 250], blended(0))  # id 17 comes first
     np.testing.assert_array_equal(img[20, 20], blended(1))
@@ -134,17 +139,7 @@ def test_labels_and_scale_bar_are_drawn():
 
 def test_accepts_a_segmentation():
     raster, grid = two_rooms()
-    rows, cols = np.nonzero(raster)
-    seg = Segmentation(
-        grid=grid,
-        leaves=Leaves(rows.astype(np.int64), cols.astype(np.int64), np.ones(rows.size, np.int64)),
-        leaf_labels=(raster[rows, cols] - 1).astype(np.int64),
-        label_raster=raster,
-        n_regions=2,
-        tree=None,
-        method="fake",
-        region_ids=np.array([1, 2]),
-    )
+    seg = _segmentation(raster, grid, [1, 2])
     assert render_png(seg) == render_png(raster, grid)
 
 
