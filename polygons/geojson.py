@@ -162,7 +162,8 @@ def to_feature_collection(
         (``[minx, miny, maxx, maxy]``), ``neighbours`` (ids), ``n_cells`` (quadtree leaves,
         null without a Segmentation), ``n_pixels``, ``n_parts``, ``disconnected``.
         ``regionmap.region_ids_by_label[i]`` is the id of segmentation region ``i`` (null
-        when empty).
+        when empty); ``regionmap.warnings`` lists what loading the map noticed (the
+        grid's ``warnings``: a map_saver image's unknown gray kept, YAML keys ignored).
 
     Notes
     -----
@@ -201,5 +202,6 @@ def to_feature_collection(
         "simplify_m_requested": simplify_m,
         "n_regions": len(shapes),
         "region_ids_by_label": [int(v) or None for v in lut[1 : n_labels + 1].tolist()],
+        "warnings": list(grid.warnings),
     }
     return {"type": "FeatureCollection", "features": features, FOREIGN_MEMBER: meta}

@@ -8,6 +8,10 @@ Conventions (the rest of regionmap relies on exactly these):
 * **Row 0 is the bottom of the map** (nav_msgs/OccupancyGrid order). Image files
   have row 0 at the top; the loaders flip them, and :func:`image_rows` flips back.
 * A cell is free when ``0 <= value <= FREE_MAX``; unknown is never free.
+* The frame is bounded (:data:`MIN_RESOLUTION_M` .. :data:`MAX_RESOLUTION_M` per cell,
+  ``|origin x|, |origin y| <= MAX_ORIGIN_M``, ``|yaw| <= MAX_YAW_RAD``, each side at
+  most :data:`MAX_EXTENT_M`), so every coordinate written in the map frame is a finite
+  float that still resolves a fraction of a cell.
 * Grid coordinates ``(x, y)`` are in cells: ``x`` along columns, ``y`` along rows,
   ``(0, 0)`` the lower-left corner of cell ``(row 0, col 0)``, so the cell
   ``[r, c]`` covers ``[c, c + 1] x [r, r + 1]``.
@@ -38,7 +42,13 @@ __all__ = [
     "UNKNOWN",
     "FREE_MAX",
     "NO_REGION",
+    "MIN_RESOLUTION_M",
+    "MAX_RESOLUTION_M",
+    "MAX_ORIGIN_M",
+    "MAX_YAW_RAD",
+    "MAX_EXTENT_M",
     "OccupancyGrid",
+    "check_frame",
     "image_rows",
 ]
 
@@ -47,6 +57,15 @@ FREE = 0
 OCCUPIED = 100
 FREE_MAX = 19  # a cell is free when 0 <= value <= FREE_MAX (free_thresh 0.196 of map_server)
 NO_REGION = 0
+
+# Far beyond any real map (robot maps are 1 cm..1 m a cell; UTM and ECEF coordinates stay below
+# 1e7 m; a map's yaw is within one turn), and small enough that origin + extent stays a float
+# with micrometre steps: the bounds refuse typing mistakes and hostile numbers, not maps.
+MIN_RESOLUTION_M = 1e-6
+MAX_RESOLUTION_M = 1e3
+MAX_ORIGIN_M = 1e8
+MAX_YAW_RAD = 100.0
+MAX_EXTENT_M = 1e8
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,11 +81,15 @@ class OccupancyGrid:
     origin : tuple of float
         ``(x, y, yaw)`` of the lower-left corner of cell (0, 0) in the map frame,
         metres and radians.
+    warnings : tuple of str
+        What the loader noticed and the user should know (a map_saver image read
+        differently from the literal thresholds, YAML keys ignored); shown with the result.
     """
 
     cells: NDArray[np.int8]
     resolution: float = 0.05
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    warnings: tuple[str, ...] = ()
     _free: NDArray[np.bool_] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -81,19 +104,20 @@ class OccupancyGrid:
             cells = cells.astype(np.int8)
         cells = np.ascontiguousarray(cells)
         cells.setflags(write=False)
-        res = float(self.resolution)
-        if not math.isfinite(res) or res <= 0:
-            raise MapFormatError(f"resolution must be a finite number > 0 m/cell, got {self.resolution!r}")
         try:
+            res = float(self.resolution)
             ox, oy, yaw = (float(v) for v in self.origin)
-        except (TypeError, ValueError) as err:
-            raise MapFormatError(f"origin must be (x, y, yaw), got {self.origin!r}") from err
-        if not all(math.isfinite(v) for v in (ox, oy, yaw)):
-            raise MapFormatError(f"origin must be finite, got {self.origin!r}")
+        except (TypeError, ValueError, OverflowError) as err:
+            raise MapFormatError(
+                f"resolution and origin (x, y, yaw) must be numbers, got {self.resolution!r}, {self.origin!r}"
+            ) from err
+        check_frame(res, (ox, oy, yaw), cells.shape)
         object.__setattr__(self, "cells", cells)
         object.__setattr__(self, "resolution", res)
         object.__setattr__(self, "origin", (ox, oy, yaw))
-        free = (cells >= 0) & (cells <= FREE_MAX)
+        object.__setattr__(self, "warnings", tuple(str(w) for w in self.warnings))
+        # -1 (unknown) is 255 as uint8, so one comparison tells 0..FREE_MAX apart
+        free = cells.view(np.uint8) <= FREE_MAX
         free.setflags(write=False)
         object.__setattr__(self, "_free", free)
 
@@ -137,6 +161,27 @@ class OccupancyGrid:
             r = self.resolution
             return (c * r, -s * r, s * r, c * r, ox, oy)
         raise ParameterError(f"unknown frame {frame!r}; known frames: 'map', 'pixel'")
+
+
+def check_frame(resolution: float, origin: tuple[float, float, float], shape: tuple[int, ...]) -> None:
+    """Refuse a frame outside the bounds of the module docstring (``MapFormatError``)."""
+    if not (math.isfinite(resolution) and MIN_RESOLUTION_M <= resolution <= MAX_RESOLUTION_M):
+        raise MapFormatError(
+            f"resolution must be a number in [{MIN_RESOLUTION_M:g}, {MAX_RESOLUTION_M:g}] m/cell, "
+            f"got {resolution!r}"
+        )
+    for name, value, bound, unit in (("x", origin[0], MAX_ORIGIN_M, "m"), ("y", origin[1], MAX_ORIGIN_M, "m"),
+                                     ("yaw", origin[2], MAX_YAW_RAD, "rad")):
+        if not (math.isfinite(value) and abs(value) <= bound):
+            raise MapFormatError(
+                f"origin {name} must be a number in [-{bound:g}, {bound:g}] {unit}, got {value!r}"
+            )
+    side = max(shape, default=0) * resolution
+    if side > MAX_EXTENT_M:
+        raise MapFormatError(
+            f"a map of {shape[1]}x{shape[0]} cells at {resolution:g} m/cell spans {side:g} m, more than "
+            f"the {MAX_EXTENT_M:g} m accepted"
+        )
 
 
 _T = TypeVar("_T", bound=np.generic)

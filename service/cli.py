@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from segmentation import DEFAULT_METHOD, METHODS, RegionMapError, load_map
+from segmentation.io import IMAGE_SUFFIXES
 
 from . import jobs
 from .params import (
@@ -32,7 +33,7 @@ __all__ = ["main", "build_parser"]
 
 MAP_HELP = (
     "the map: a ROS map_server / nav2 map YAML (map.yaml next to its map.pgm or map.png, as map_saver "
-    "writes them), a bare .pgm/.png image (then give --resolution and --origin), or a "
+    "writes them), a bare image (.png, .pgm, .jpg, .tif, ...; then give --resolution and --origin), or a "
     "nav_msgs/OccupancyGrid message saved as .json (e.g. `ros2 topic echo --once --json /map`-style "
     "output with info and data)"
 )
@@ -90,10 +91,14 @@ def _param_texts(args: argparse.Namespace) -> list[tuple[str, str]]:
 
 def _segment_file(args: argparse.Namespace) -> Any:
     path = Path(args.map)
-    is_image = path.suffix.lower() in (".png", ".pgm", ".ppm")
-    options, load_texts = parse_options(_param_texts(args), load_keys_allowed=is_image)
-    load = parse_load_parameters(load_texts) if is_image else None
+    suffix = path.suffix.lower()
+    is_image = suffix in IMAGE_SUFFIXES
+    options, load_texts = parse_options(_param_texts(args), load_keys_allowed=is_image,
+                                        image_keys_allowed=suffix != ".json")
+    load = parse_load_parameters(load_texts) if suffix != ".json" else None
     grid = load_map(path, load)
+    for warning in grid.warnings:
+        print(f"regionmap: warning: {warning}", file=sys.stderr)
     return options, jobs.segment_grid(grid, options)
 
 

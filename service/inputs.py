@@ -2,15 +2,20 @@
 
 Accepted bodies (:data:`ACCEPTED_MEDIA_TYPES`):
 
-* ``multipart/form-data`` with an ``image`` part (PGM or PNG) and optionally a
-  ``yaml`` part (the ROS map_server map YAML). The YAML's ``image`` value must be a
+* ``multipart/form-data`` with an ``image`` part (any accepted image) and optionally
+  a ``yaml`` part (the ROS map_server map YAML). The YAML's ``image`` value must be a
   plain file name: the uploaded ``image`` part is always what is read, and a path
   in it (``../../etc/passwd``) is refused rather than ignored. Without a ``yaml``
-  part, the query's load parameters (``resolution``, ``origin``, ...) apply.
-* ``image/png``, ``image/x-portable-graymap`` (also ``image/x-portable-anymap``), or
-  ``application/octet-stream`` told apart by its first bytes: a bare image, with the
-  query's load parameters.
+  part, the query's load parameters (``resolution``, ``origin``, ...) apply; with
+  one, only ``literal_thresholds``.
+* An image media type (:data:`IMAGE_MEDIA_TYPES`: PNG, PGM/PPM/PBM, JPEG, BMP, TIFF,
+  GIF, WebP) or ``application/octet-stream``: a bare image, with the query's load
+  parameters. The format is told by the first bytes (:func:`segmentation.images.image_format`);
+  a declared image type must match them.
 * ``application/json``: a nav_msgs/OccupancyGrid message.
+
+Nothing is decoded here, but an image's pixel count is checked from its header
+(:func:`segmentation.images.check_pixels`) before it is queued for a worker.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from starlette.requests import Request
 
 from segmentation import LoadParameters
 from segmentation.errors import MapFormatError, MapTooLargeError
-from segmentation.io import image_size, parse_map_yaml
+from segmentation.images import check_pixels, image_format
+from segmentation.io import parse_map_yaml
 
 from .errors import UnsupportedMediaTypeError
 from .jobs import Job, MapSource
@@ -32,14 +38,25 @@ from .settings import Settings
 
 __all__ = ["ACCEPTED_MEDIA_TYPES", "read_job", "media_type", "check_image_name", "sniff_image"]
 
-IMAGE_MEDIA_TYPES = (
-    "image/png", "image/x-portable-graymap", "image/x-portable-anymap", "application/octet-stream"
+_PNM = ("image/x-portable-graymap", "image/x-portable-anymap", "image/x-portable-pixmap",
+        "image/x-portable-bitmap")
+IMAGE_MEDIA_TYPES: dict[str, str] = {  # media type -> segmentation.images format name
+    "image/png": "PNG",
+    **dict.fromkeys(_PNM, "PGM/PPM/PBM"),
+    "image/jpeg": "JPEG",
+    "image/bmp": "BMP",
+    "image/x-ms-bmp": "BMP",
+    "image/tiff": "TIFF",
+    "image/gif": "GIF",
+    "image/webp": "WebP",
+}
+_MEDIA_OF = {name: media for media, name in reversed(IMAGE_MEDIA_TYPES.items())}  # the first type per format
+ACCEPTED_MEDIA_TYPES = (
+    "multipart/form-data", *IMAGE_MEDIA_TYPES, "application/octet-stream", "application/json"
 )
-ACCEPTED_MEDIA_TYPES = ("multipart/form-data", *IMAGE_MEDIA_TYPES, "application/json")
 FORM_PARTS = ("yaml", "image")
 MAX_YAML_BYTES = 64 * 1024  # a map YAML is a few hundred bytes; PyYAML takes seconds per megabyte
 _MAX_PARTS = 16
-_PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def media_type(content_type: str | None) -> str:
@@ -48,32 +65,29 @@ def media_type(content_type: str | None) -> str:
 
 
 def sniff_image(data: bytes, *, declared: str) -> str:
-    """``"png"`` or ``"pnm"`` by the first bytes; a body that is neither is refused.
+    """The image format name of ``data`` by its first bytes, which must match a declared image type.
 
     Raises
     ------
     MapFormatError
-        ``declared`` is an image type but the bytes are another kind (or no image).
+        ``declared`` is an image type but the bytes are another format (or no image).
     UnsupportedMediaTypeError
-        ``application/octet-stream`` whose bytes are no PNG or PGM/PPM.
+        ``application/octet-stream`` whose bytes are no accepted image.
     """
-    if data.startswith(_PNG_MAGIC):
-        kind = "png"
-    elif len(data) >= 2 and data[:1] == b"P" and data[1:2] in b"2356":
-        kind = "pnm"
-    elif declared == "application/octet-stream":
-        raise UnsupportedMediaTypeError(
-            "the application/octet-stream body is neither a PNG nor a PGM/PPM image (judged by its first "
-            f"bytes); accepted media types: {list(ACCEPTED_MEDIA_TYPES)}"
-        )
-    else:
-        raise MapFormatError(f"the body is declared as {declared} but is neither a PNG nor a PGM/PPM image")
-    if declared == "image/png" and kind != "png":
-        raise MapFormatError("the body is declared as image/png but is a PGM/PPM image; send it as "
-                             "image/x-portable-graymap")
-    if declared in ("image/x-portable-graymap", "image/x-portable-anymap") and kind != "pnm":
-        raise MapFormatError(f"the body is declared as {declared} but is a PNG image; send it as image/png")
-    return kind
+    try:
+        name = image_format(data).name
+    except MapFormatError as err:
+        if declared == "application/octet-stream":
+            raise UnsupportedMediaTypeError(
+                f"the application/octet-stream body is no accepted image ({err}); accepted media types: "
+                f"{list(ACCEPTED_MEDIA_TYPES)}"
+            ) from err
+        raise MapFormatError(f"the body is declared as {declared} but {err}") from err
+    expected = IMAGE_MEDIA_TYPES.get(declared)
+    if expected is not None and name != expected:
+        raise MapFormatError(f"the body is declared as {declared} but is a {name} image; send it as "
+                             f"{_MEDIA_OF[name]}")
+    return name
 
 
 def check_image_name(name: str) -> None:
@@ -99,12 +113,10 @@ def check_image_name(name: str) -> None:
 
 
 def _check_pixels(data: bytes, max_pixels: int) -> None:
-    width, height = image_size(data)
-    if width * height > max_pixels:
-        raise MapTooLargeError(
-            f"image of {width}x{height} = {width * height} pixels exceeds the maximum of {max_pixels} "
-            "pixels (REGIONMAP_MAX_PIXELS)"
-        )
+    try:
+        check_pixels(data, max_pixels=max_pixels)
+    except MapTooLargeError as err:
+        raise MapTooLargeError(f"{err} (REGIONMAP_MAX_PIXELS)") from err
 
 
 async def _part(value: UploadFile | str) -> bytes:
@@ -127,7 +139,7 @@ async def _read_form(request: Request, settings: Settings) -> tuple[bytes, bytes
             if len(form.getlist(name)) > 1:
                 raise MapFormatError(f"multipart part {name!r} is given more than once")
         if "image" not in form:
-            raise MapFormatError(f"multipart body has no 'image' part (the PGM/PNG); parts given: "
+            raise MapFormatError(f"multipart body has no 'image' part (the map image); parts given: "
                                  f"{sorted(form.keys())}")
         image = await _part(form["image"])
         yaml_text = await _part(form["yaml"]) if "yaml" in form else None
@@ -165,10 +177,10 @@ async def read_job(request: Request, settings: Settings) -> Job:
     if media == "multipart/form-data":
         image, yaml_text = await _read_form(request, settings)
         load = _yaml_load_parameters(yaml_text) if yaml_text is not None else None
-        options, load_texts = parse_options(query, load_keys_allowed=load is None)
-        source = _image_source(image, load or parse_load_parameters(load_texts), settings)
+        options, load_texts = parse_options(query, load_keys_allowed=load is None, image_keys_allowed=True)
+        source = _image_source(image, parse_load_parameters(load_texts, base=load), settings)
     elif media == "application/json":
-        options, _ = parse_options(query, load_keys_allowed=False)
+        options, _ = parse_options(query, load_keys_allowed=False, image_keys_allowed=False)
         data = await request.body()
         if not data.strip():
             raise MapFormatError(
@@ -187,7 +199,7 @@ async def read_job(request: Request, settings: Settings) -> Job:
 
 def _check_not_empty(data: bytes) -> None:
     if not data:
-        raise MapFormatError("the map image is empty (0 bytes); send a PGM or PNG")
+        raise MapFormatError("the map image is empty (0 bytes); send a PNG, PGM or another accepted image")
 
 
 def _image_source(data: bytes, load: LoadParameters, settings: Settings) -> MapSource:

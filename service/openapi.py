@@ -11,7 +11,8 @@ from typing import Any
 
 from segmentation import DEFAULT_METHOD, METHODS, Param
 
-from .params import LOAD_PARAMS, OUTPUT_PARAMS, describe_range, describe_variants, method_params
+from .inputs import IMAGE_MEDIA_TYPES
+from .params import IMAGE_PARAMS, LOAD_PARAMS, OUTPUT_PARAMS, describe_range, describe_variants, method_params
 
 __all__ = ["map_route_extra"]
 
@@ -61,7 +62,8 @@ def _parameters() -> list[dict[str, Any]]:
                         "description": "Per method: " + describe_variants(variants),
                         "schema": {"type": _TYPES.get(p.kind, "string")}})
     out += [_parameter(p) for p in OUTPUT_PARAMS]
-    out += [_parameter(p, " Bare images only (a map YAML carries its own).") for p in LOAD_PARAMS]
+    bare = " Bare images only (a map YAML carries its own)."
+    out += [_parameter(p, "" if p in IMAGE_PARAMS else bare) for p in LOAD_PARAMS]
     return out
 
 
@@ -104,15 +106,15 @@ def _request_body() -> dict[str, Any]:
                         "yaml": {"type": "string", "format": "binary",
                                  "description": "ROS map_server map YAML; its 'image' must be a plain "
                                                 "file name"},
-                        "image": {"type": "string", "format": "binary", "description": "the PGM or PNG"},
+                        "image": {"type": "string", "format": "binary",
+                                  "description": "PNG, PGM/PPM/PBM, JPEG, BMP, TIFF, GIF or WebP"},
                     },
                 }
             },
-            "image/png": _BINARY,
-            "image/x-portable-graymap": _BINARY,
+            **dict.fromkeys(IMAGE_MEDIA_TYPES, _BINARY),
             "application/octet-stream": {"schema": {
                 "type": "string", "format": "binary",
-                "description": "PNG or PGM, told apart by its first bytes",
+                "description": "any accepted image, told apart by its first bytes",
             }},
             "application/json": {"schema": _OCCUPANCY_GRID},
         },

@@ -9,6 +9,7 @@ here with the same :class:`segmentation.Param` descriptor.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -16,10 +17,12 @@ from typing import Any
 
 from segmentation import DEFAULT_METHOD, METHODS, LoadParameters, MapMode, Param, get_method
 from segmentation.errors import MapFormatError, ParameterError
+from segmentation.grid import MAX_EXTENT_M, MAX_ORIGIN_M, MAX_RESOLUTION_M, MAX_YAW_RAD, MIN_RESOLUTION_M
 
 __all__ = [
     "OUTPUT_PARAMS",
     "LOAD_PARAMS",
+    "IMAGE_PARAMS",
     "Options",
     "method_params",
     "from_text",
@@ -41,23 +44,34 @@ OUTPUT_PARAMS: tuple[Param, ...] = (
           "(rectangles), as properties.convex_parts (a MultiPolygon)"),
 )
 
-LOAD_PARAMS: tuple[Param, ...] = (
-    Param("resolution", kind=float, default=0.05, description="map resolution of a bare image (the "
-          "map_server YAML 'resolution')", unit="m/pixel", minimum=1e-9, maximum=1e6),
-    Param("origin", kind=str, default="0,0,0", description="pose x,y,yaw of the lower-left pixel of a bare "
-          "image (the map_server YAML 'origin'), metres, metres, radians"),
-    Param("negate", kind=bool, default=False, description="map_server 'negate': white is occupied instead "
-          "of free"),
-    Param("occupied_thresh", kind=float, default=0.65, description="map_server 'occupied_thresh': "
-          "occupancy above it is occupied", minimum=0.0, maximum=1.0),
-    Param("free_thresh", kind=float, default=0.196, description="map_server 'free_thresh': occupancy below "
-          "it is free", minimum=0.0, maximum=1.0),
-    Param("mode", kind=str, default="trinary", description="map_server 'mode'",
+_D = LoadParameters()  # the defaults are written once, in segmentation.io
+IMAGE_PARAMS: tuple[Param, ...] = (
+    Param("literal_thresholds", kind=bool, default=_D.literal_thresholds, description="apply free_thresh and "
+          "occupied_thresh literally to a map_saver trinary image too (by default its gray 205 stays unknown "
+          "whatever the thresholds, with a warning); for any image map, with or without a map YAML"),
+)
+LOAD_PARAMS: tuple[Param, ...] = (  # bare images only, then IMAGE_PARAMS
+    Param("resolution", kind=float, default=_D.resolution, description="map resolution of a bare image "
+          "(the map_server YAML 'resolution')", unit="m/pixel", minimum=MIN_RESOLUTION_M,
+          maximum=MAX_RESOLUTION_M),
+    Param("origin", kind=str, default=",".join(f"{v:g}" for v in _D.origin), description="pose x,y,yaw of "
+          "the lower-left pixel of a bare image (the map_server YAML 'origin'), metres, metres, radians; "
+          f"|x|, |y| <= {MAX_ORIGIN_M:g} m, |yaw| <= {MAX_YAW_RAD:g} rad, and the map at most "
+          f"{MAX_EXTENT_M:g} m a side"),
+    Param("negate", kind=bool, default=_D.negate, description="map_server 'negate': white is occupied "
+          "instead of free"),
+    Param("occupied_thresh", kind=float, default=_D.occupied_thresh, description="map_server "
+          "'occupied_thresh': occupancy above it is occupied", minimum=0.0, maximum=1.0),
+    Param("free_thresh", kind=float, default=_D.free_thresh, description="map_server 'free_thresh': "
+          "occupancy below it is free", minimum=0.0, maximum=1.0),
+    Param("mode", kind=str, default=_D.mode.value, description="map_server 'mode'",
           choices=tuple(m.value for m in MapMode)),
+    *IMAGE_PARAMS,
 )
 
 _OUTPUT = {p.name: p for p in OUTPUT_PARAMS}
-_LOAD = {p.name: p for p in LOAD_PARAMS}
+_IMAGE = {p.name: p for p in IMAGE_PARAMS}
+_LOAD = {p.name: p for p in LOAD_PARAMS if p.name not in _IMAGE}  # bare images only
 _TRUE = ("1", "true", "yes", "on")
 _FALSE = ("0", "false", "no", "off")
 _NULL = ("", "none", "null")
@@ -151,11 +165,16 @@ def from_text(p: Param, text: str) -> Any:
         else:
             value = t
     except ValueError as err:
-        raise ParameterError(f"{p.name} must be {describe_range(p)}, got {text!r}") from err
+        raise ParameterError(f"{p.name} must be {describe_range(p)}, got {_shown(text)}") from err
     try:
         return p.check(value)
     except ParameterError as err:  # say the whole range, not only the bound that was crossed
-        raise ParameterError(f"{p.name} must be {describe_range(p)}, got {text!r}") from err
+        raise ParameterError(f"{p.name} must be {describe_range(p)}, got {_shown(text)}") from err
+
+
+def _shown(text: str) -> str:
+    """``repr`` of a parameter's text, shortened when long (a 400-digit number)."""
+    return repr(text) if len(text) <= 60 else f"{text[:40]!r}... ({len(text)} characters)"
 
 
 def _single(items: Iterable[tuple[str, str]]) -> dict[str, str]:
@@ -168,7 +187,7 @@ def _single(items: Iterable[tuple[str, str]]) -> dict[str, str]:
 
 
 def parse_options(
-    items: Iterable[tuple[str, str]], *, load_keys_allowed: bool
+    items: Iterable[tuple[str, str]], *, load_keys_allowed: bool, image_keys_allowed: bool | None = None
 ) -> tuple[Options, dict[str, str]]:
     """Split ``(name, text)`` pairs into :class:`Options` and the map-load texts.
 
@@ -179,6 +198,9 @@ def parse_options(
     load_keys_allowed : bool, keyword-only
         Whether map-load parameters (``resolution``, ``origin``, ...) may be given:
         only for a bare image; a map YAML and an OccupancyGrid carry their own.
+    image_keys_allowed : bool, keyword-only
+        Whether :data:`IMAGE_PARAMS` (``literal_thresholds``) may be given: for any
+        image, bare or with a map YAML. Default: ``load_keys_allowed``.
 
     Returns
     -------
@@ -186,7 +208,7 @@ def parse_options(
         The method (default :data:`segmentation.DEFAULT_METHOD`), its resolved parameters
         (defaults filled in) and the output parameters.
     load : dict of str to str
-        The map-load parameters as given, for :func:`parse_load_parameters`.
+        The map-load and image parameters as given, for :func:`parse_load_parameters`.
 
     Raises
     ------
@@ -196,12 +218,17 @@ def parse_options(
     """
     given = _single(items)
     method = get_method(given.pop("method", DEFAULT_METHOD).strip())
+    image_keys_allowed = load_keys_allowed if image_keys_allowed is None else image_keys_allowed
     load = {k: given.pop(k) for k in list(given) if k in _LOAD}
     if load and not load_keys_allowed:
         raise ParameterError(
             f"parameter(s) {sorted(load)} apply to a bare image only; a map YAML or an OccupancyGrid "
             "carries its own resolution, origin and thresholds"
         )
+    image = {k: given.pop(k) for k in list(given) if k in _IMAGE}
+    if image and not image_keys_allowed:
+        raise ParameterError(f"parameter(s) {sorted(image)} apply to image maps, not to an OccupancyGrid")
+    load.update(image)
     output = {k: from_text(_OUTPUT[k], given.pop(k)) for k in list(given) if k in _OUTPUT}
     own = {p.name: p for p in method.params}
     unknown = sorted(k for k in given if k not in own)
@@ -209,7 +236,8 @@ def parse_options(
         others = method_params()
         hints = [f"{k!r} belongs to method(s) {[n for _, names in others[k] for n in names]}"
                  for k in unknown if k in others]
-        accepted = sorted(["method", *own, *_OUTPUT, *(_LOAD if load_keys_allowed else ())])
+        accepted = sorted(["method", *own, *_OUTPUT, *(_LOAD if load_keys_allowed else ()),
+                           *(_IMAGE if image_keys_allowed else ())])
         hint = f" ({'; '.join(hints)})" if hints else ""
         raise ParameterError(
             f"unknown parameter(s) {unknown} for method {method.name!r}{hint}; accepted: {accepted}"
@@ -232,8 +260,10 @@ def _origin(text: str) -> tuple[float, float, float]:
     return values[0], values[1], values[2]
 
 
-def parse_load_parameters(load: Mapping[str, str]) -> LoadParameters:
-    """map_server load parameters of a bare image from their texts (unset ones default).
+def parse_load_parameters(load: Mapping[str, str], *, base: LoadParameters | None = None) -> LoadParameters:
+    """Load parameters from their texts; those not given are ``base``'s (default: map_server's defaults).
+
+    ``base`` is a map YAML's parameters, to which only :data:`IMAGE_PARAMS` may be added.
 
     Raises
     ------
@@ -242,11 +272,11 @@ def parse_load_parameters(load: Mapping[str, str]) -> LoadParameters:
     """
     values: dict[str, Any] = {}
     for name, text in load.items():
-        p = _LOAD[name]
+        p = _LOAD.get(name) or _IMAGE[name]
         values[name] = _origin(text) if name == "origin" else from_text(p, text)
     if "mode" in values:
         values["mode"] = MapMode(values["mode"])
     try:
-        return LoadParameters(**values)
+        return dataclasses.replace(base or _D, **values)
     except MapFormatError as err:  # the user typed these as parameters, not as a map file
         raise ParameterError(str(err)) from err

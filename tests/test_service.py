@@ -313,13 +313,22 @@ def test_yaml_image_name_need_not_match_the_part(client: TestClient) -> None:
         (b"image: [unclosed", ["YAML"]),  # not YAML
         (b"- just\n- a list\n", ["mapping"]),
         (b"image: a.pgm\nresolution: 0.05\n", ["origin"]),  # a required key missing
-        (b"image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nresolutoin: 1\n", ["resolutoin"]),  # typo
+        (b"image: a.pgm\nresolution: 1:20:30\norigin: [0, 0, 0]\n", ["resolution", "1:20:30"]),  # text in ROS
         (b"image: a.pgm\nresolution: fine\norigin: [0, 0, 0]\n", ["resolution"]),
         (b"image: a.pgm\nresolution: 0.05\norigin: [0, 0]\n", ["origin"]),
     ],
 )
 def test_bad_yaml_is_422(client: TestClient, yaml_text: bytes, mentions: list[str]) -> None:
     assert_error(client.post("/v1/segment", files=form(yaml=yaml_text)), 422, "invalid_map", *mentions)
+
+
+def test_unknown_yaml_key_is_ignored_with_a_warning(client: TestClient) -> None:
+    # nav2 ignores keys it does not read; a misspelt one is named in the warnings, with its nearest key
+    text = b"image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nresolutoin: 1\n"
+    r = client.post("/v1/segment", files=form(yaml=text))
+    assert r.status_code == 200, r.text
+    (warning,) = r.json()["regionmap"]["warnings"]
+    assert "['resolutoin']" in warning and "'resolution' for 'resolutoin'" in warning
 
 
 @pytest.mark.parametrize(

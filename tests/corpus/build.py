@@ -1,4 +1,4 @@
-"""Byte builders for the corpus: PNG, PGM/PPM and OccupancyGrid JSON, written by hand.
+"""Byte builders for the corpus: PNG, PGM/PPM, GIF, lying headers of every format, OccupancyGrid JSON.
 
 Hand-written so a case can say exactly what is wrong with its bytes (a header that
 claims 100000 x 100000 pixels over a 20-byte IDAT, a CRC off by one, a cut at byte
@@ -24,6 +24,8 @@ __all__ = [
     "pgm",
     "ppm",
     "pgm_ascii",
+    "gif",
+    "header_only",
     "occupancy_json",
     "room",
     "streamed_json_array",
@@ -100,6 +102,61 @@ def pgm_ascii(image: NDArray[Any], *, maxval: int = 255) -> bytes:
     h, w = img.shape
     rows = "\n".join(" ".join(str(int(v)) for v in row) for row in img)
     return f"P2\n{w} {h}\n{maxval}\n{rows}\n".encode()
+
+
+def gif(image: NDArray[Any]) -> bytes:
+    """A GIF89a of an 8-bit gray image, exactly: a gray palette (index = value) and LZW that never compresses.
+
+    Each pixel is written as its own 9-bit code and a clear code is sent every 250
+    codes, so the code table never grows past 9 bits (the "uncompressed GIF" trick).
+    """
+    img = np.asarray(image, dtype=np.uint8)
+    h, w = img.shape
+    clear, end = 256, 257
+    codes: list[int] = []
+    for i, v in enumerate(img.ravel().tolist()):
+        if i % 250 == 0:
+            codes.append(clear)
+        codes.append(v)
+    codes.append(end)
+    bits = sum(c << (9 * i) for i, c in enumerate(codes))
+    lzw = bits.to_bytes((9 * len(codes) + 7) // 8, "little")
+    blocks = b"".join(bytes([len(lzw[i : i + 255])]) + lzw[i : i + 255] for i in range(0, len(lzw), 255))
+    screen = struct.pack("<HHBBB", w, h, 0xF7, 0, 0)  # global table of 256 colours, 8 bits each
+    palette = bytes(v for g in range(256) for v in (g, g, g))
+    frame = b"\x2c" + struct.pack("<HHHHB", 0, 0, w, h, 0)
+    return b"GIF89a" + screen + palette + frame + b"\x08" + blocks + b"\x00\x3b"
+
+
+def header_only(fmt: str, width: int, height: int) -> bytes:
+    """A header of image format ``fmt`` claiming ``width x height`` pixels, over no (or a few) pixel bytes.
+
+    ``fmt``: ``png``, ``jpeg`` (SOI, an APP0 segment, SOF0), ``bmp`` (BITMAPINFOHEADER),
+    ``tiff`` (little-endian, one directory with ImageWidth and ImageLength as LONG),
+    ``gif`` (logical screen), ``webp`` (VP8X canvas; sides up to 2^24).
+    """
+    if fmt == "png":
+        return png_header_only(width, height)
+    if fmt == "jpeg":
+        app0 = b"\xff\xe0" + struct.pack(">H", 16) + b"JFIF\x00\x01\x01\x00\x00\x01\x00\x01\x00\x00"
+        sof = b"\xff\xc0" + struct.pack(">HBHHB", 11, 8, height, width, 1) + b"\x01\x11\x00"
+        return b"\xff\xd8" + app0 + sof + b"\xff\xd9"
+    if fmt == "bmp":
+        info = struct.pack("<IiiHHIIiiII", 40, width, height, 1, 8, 0, 0, 2835, 2835, 0, 0)
+        return b"BM" + struct.pack("<IHHI", 14 + 40, 0, 0, 14 + 40) + info
+    if fmt == "tiff":
+        entries = [(256, 4, 1, width), (257, 4, 1, height), (258, 3, 1, 8), (277, 3, 1, 1)]
+        table = b"".join(struct.pack("<HHII", *e) for e in entries)
+        ifd = struct.pack("<H", len(entries)) + table + b"\0" * 4
+        return b"II*\x00" + struct.pack("<I", 8) + ifd
+    if fmt == "gif":
+        return b"GIF89a" + struct.pack("<HHBBB", width, height, 0, 0, 0) + b"\x3b"
+    if fmt == "webp":
+        vp8x = b"VP8X" + struct.pack("<I", 10) + b"\x00\x00\x00\x00" + (width - 1).to_bytes(3, "little") + (
+            height - 1
+        ).to_bytes(3, "little")
+        return b"RIFF" + struct.pack("<I", 4 + len(vp8x)) + b"WEBP" + vp8x
+    raise ValueError(f"unknown format {fmt!r}")
 
 
 def room(h: int = 40, w: int = 60, *, door: bool = True, free: int = 254, wall: int = 0) -> NDArray[np.uint8]:
