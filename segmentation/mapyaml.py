@@ -117,7 +117,11 @@ def _show(value: Any) -> str:
 
 def _double(value: Any, what: str) -> float:
     """``value`` as yaml-cpp's ``as<double>()`` reads its text."""
-    if isinstance(value, bool) or value is None or isinstance(value, LongNumber):
+    if isinstance(value, LongNumber):
+        raise MapFormatError(
+            f"{what} must be a number of at most {MAX_NUMBER_CHARS} characters, got {_show(value)}"
+        )
+    if isinstance(value, bool) or value is None:
         raise MapFormatError(f"{what} must be a number, got {_show(value)}")
     if isinstance(value, int | float):
         try:

@@ -12,6 +12,7 @@ the whole body into memory first.
 
 from __future__ import annotations
 
+import asyncio
 import json
 import resource
 import time
@@ -73,10 +74,13 @@ def _asgi_send(
         it = iter(chunks)
         done = False
         out: dict[str, Any] = {"body": b""}
+        answered = asyncio.Event()
 
         async def receive() -> dict[str, Any]:
             nonlocal done
             if done:
+                if hang_up_after is None:  # a client that sent its body stays until the answer is in
+                    await answered.wait()
                 return {"type": "http.disconnect"}
             piece = next(it, None)
             if piece is None:
@@ -92,6 +96,8 @@ def _asgi_send(
                 out["headers"] = {k.decode().lower(): v.decode() for k, v in message.get("headers", [])}
             elif message["type"] == "http.response.body":
                 out["body"] += message.get("body", b"")
+                if not message.get("more_body", False):
+                    answered.set()
 
         scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": "POST",
                  "scheme": "http", "path": case.path, "raw_path": case.path.encode(), "query_string": query,
@@ -150,6 +156,12 @@ def _check_success(client: TestClient, case: Case, answer: Answer) -> None:
         assert regions == baseline
     else:
         raise AssertionError(f"case {case.name}: unknown expectation {expect!r}")
+    if case.warns is not None:
+        warnings = answer.json()["regionmap"]["warnings"]
+        if case.warns:
+            assert any(case.warns in w for w in warnings), warnings
+        else:
+            assert warnings == [], warnings
 
 
 def _check_error(case: Case, answer: Answer) -> None:

@@ -7,8 +7,19 @@ import zlib
 import cv2
 import numpy as np
 import pytest
+from corpus.build import gif
 
-from segmentation import FREE, OCCUPIED, UNKNOWN, MapFormatError, MapNotFoundError, MapTooLargeError
+import polygons
+from segmentation import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    MapFormatError,
+    MapNotFoundError,
+    MapTooLargeError,
+    OccupancyGrid,
+    segment,
+)
 from segmentation.io import (
     LoadParameters,
     MapMode,
@@ -130,19 +141,23 @@ def test_occupancy_json_roundtrip_and_yaw():
     assert g.free.tolist() == [[True, False, False], [True, True, False]]  # unknown is never free
 
 
+RESOLUTION_RANGE = r"resolution must be a number in \[1e-06, 1000\] m/pixel"
 BAD_YAML = [
     ("- a\n- b\n", "must be a mapping"),  # a list, not a mapping
     ("image: m.pgm\nresolution: 0.05\n", r"missing required key\(s\) \['origin'\]"),
-    (YAML + "occupied_threshold: 0.6\n", r"unknown key\(s\) \['occupied_threshold'\]"),
-    (YAML.replace("0.1", "-0.1"), "resolution must be finite and > 0"),
-    (YAML.replace("0.1", "0"), "resolution must be finite and > 0"),
-    (YAML.replace("0.1", ".nan"), "resolution must be finite and > 0"),
-    (YAML.replace("0.1", ".inf"), "resolution must be finite and > 0"),
-    (YAML.replace("resolution: 0.1", "resolution: fine"), "resolution must be a number"),
+    (YAML.replace("resolution: 0.1", "resolution: -0.1"), f"{RESOLUTION_RANGE}, got -0.1"),
+    (YAML.replace("resolution: 0.1", "resolution: 0"), f"{RESOLUTION_RANGE}, got 0"),
+    (YAML.replace("resolution: 0.1", "resolution: .nan"), f"{RESOLUTION_RANGE}, got nan"),
+    (YAML.replace("resolution: 0.1", "resolution: .inf"), f"{RESOLUTION_RANGE}, got inf"),
+    (YAML.replace("resolution: 0.1", "resolution: 1e-9"), f"{RESOLUTION_RANGE}, got 1e-09"),
+    (YAML.replace("resolution: 0.1", "resolution: fine"), "resolution must be a number, got 'fine'"),
     (YAML.replace("[1.0, 2.0, 0.5]", "[1.0, 2.0]"), "origin"),
+    (YAML.replace("[1.0, 2.0, 0.5]", "[1e308, 1e308, 0]"), r"origin x must be a number in \[-1e\+08"),
+    (YAML.replace("[1.0, 2.0, 0.5]", "[0, 0, 360]"), r"origin yaw must be a number in \[-100, 100\] rad"),
     (YAML + "mode: fancy\n", "unknown mode 'fancy'"),
     (YAML.replace("negate: 0", "negate: 2"), "'negate' must be 0 or 1"),
     (YAML.replace("free_thresh: 0.196", "free_thresh: 0.9"), "must not exceed occupied_thresh"),
+    (YAML.replace("free_thresh: 0.196", "free_thresh: '1e5'"), r"free_thresh must be a number in \[0, 1\]"),
     ("image: [\n", "does not parse"),
 ]
 
@@ -163,7 +178,25 @@ BAD_JSON = [
     ({"info": {"resolution": 0.05, "width": 1, "height": 1}, "data": [101]}, "must lie in -1..100"),
     (
         {"info": {"resolution": 0.0, "width": 1, "height": 1}, "data": [0]},
-        "resolution must be finite and > 0",
+        r"OccupancyGrid info.resolution must be a number in \[1e-06, 1000\] m/cell, got 0.0",
+    ),
+    (
+        {"info": {"resolution": 10**400, "width": 1, "height": 1}, "data": [0]},
+        "info.resolution must be a number .* got an integer of 401 digits",
+    ),
+    (
+        {"info": {"resolution": 0.05, "width": 1, "height": 1, "origin": {"position": {"x": 1e308}}},
+         "data": [0]},
+        r"info.origin.position.x must be a number in \[-1e\+08, 1e\+08\] m, got 1e\+308",
+    ),
+    (
+        {"info": {"resolution": 0.05, "width": 1, "height": 1,
+                  "origin": {"orientation": {"w": 10**400}}}, "data": [0]},
+        "info.origin.orientation.w must be a number in .* got an integer of 401 digits",
+    ),
+    (
+        {"info": {"resolution": 1000, "width": 200_000, "height": 1}, "data": [0] * 200_000},
+        r"a map of 200000x1 cells at 1000 m/cell spans 2e\+08 m, more than the 1e\+08 m accepted",
     ),
     ({"info": {"resolution": 0.05, "width": -1, "height": 1}, "data": []}, "non-negative integer"),
     ({"info": {"resolution": 0.05, "width": 1, "height": 1}, "data": ["x"]}, "integers"),
@@ -188,8 +221,8 @@ def test_file_errors(tmp_path):
     (tmp_path / "t.pgm").write_bytes(pgm([[255, 255]])[:-1])
     with pytest.raises(MapFormatError, match="truncated"):
         load_map(tmp_path / "t.pgm")
-    with pytest.raises(MapFormatError, match="unknown map file type"):
-        load_map(tmp_path / "m.tiff")
+    with pytest.raises(MapFormatError, match="unknown map file type '.docx'"):
+        load_map(tmp_path / "m.docx")
     with pytest.raises(MapTooLargeError, match="exceeds the maximum of 1 pixels"):
         grid_from_image(pgm([[255, 255]]), max_pixels=1)
 
@@ -202,3 +235,120 @@ def test_map_frame_round_trip_with_yaw():
     assert g.grid_to_map(np.array([2.0, 0.0])).tolist() == pytest.approx([1.0, -1.0])
     pts = np.array([[0.0, 0.0], [6.0, 4.0], [2.5, 1.25]])
     assert np.allclose(g.map_to_grid(g.grid_to_map(pts)), pts)
+
+
+def test_non_unit_quaternion_is_normalised() -> None:
+    # (0, 0, 2, 2) is a quarter turn scaled by 2.83: yaw pi/2, as tf2 reads it
+    doc = {"info": {"resolution": 1.0, "width": 1, "height": 1,
+                    "origin": {"orientation": {"x": 0, "y": 0, "z": 2, "w": 2}}}, "data": [0]}
+    assert grid_from_occupancy_json(doc).origin[2] == pytest.approx(np.pi / 2)
+
+
+@pytest.mark.parametrize(
+    ("params", "match"),
+    [
+        ({"origin": (1e308, 1e308, 0.0)}, r"origin x must be a number in \[-1e\+08, 1e\+08\] m, got 1e\+308"),
+        ({"origin": (0.0, 10**400, 0.0)}, "origin y must be a number .* got an integer of 401 digits"),
+        ({"resolution": 10**400}, f"{RESOLUTION_RANGE}, got an integer of 401 digits"),
+        ({"free_thresh": 10**400}, "free_thresh must be a number in .* got an integer of 401 digits"),
+        ({"resolution": 2000.0}, f"{RESOLUTION_RANGE}, got 2000.0"),
+    ],
+)
+def test_load_parameters_are_bounded(params: dict, match: str) -> None:
+    with pytest.raises(MapFormatError, match=match):
+        LoadParameters(**params)
+
+
+def test_extent_is_bounded_before_decoding() -> None:
+    with pytest.raises(MapFormatError, match="spans 2e\\+08 m"):
+        grid_from_image(pgm([[255] * 200_000]), LoadParameters(resolution=1000.0))
+
+
+def building(pad: int = 10, side: int = 60) -> np.ndarray:
+    """A map_saver trinary image: one walled room (free 254, walls 0) in a sea of unknown 205."""
+    img = np.full((side + 2 * pad, side + 2 * pad), 205, np.uint8)
+    img[pad : pad + side, pad : pad + side] = 0
+    img[pad + 1 : pad + side - 1, pad + 1 : pad + side - 1] = 254
+    return img
+
+
+MAP_SAVER_YAML = (  # nav2's map_saver in trinary mode, with its default thresholds
+    "image: house.pgm\nmode: trinary\nresolution: 0.05\norigin: [-1.3, -1.3, 0]\nnegate: 0\n"
+    "occupied_thresh: 0.65\nfree_thresh: 0.25\n"
+)
+
+
+def test_map_saver_map_has_no_region_outside_the_building(tmp_path) -> None:
+    img = building()
+    (tmp_path / "house.pgm").write_bytes(pgm(img.tolist()))
+    (tmp_path / "house.yaml").write_text(MAP_SAVER_YAML)
+    grid = load_map(tmp_path / "house.yaml")
+    inside = np.zeros(img.shape, bool)
+    inside[11:69, 11:69] = True  # within the walls
+    assert not (grid.free & ~inside[::-1]).any()  # 205 stayed unknown although 0.196 < free_thresh 0.25
+    assert grid.warnings and "gray 205 are read as unknown" in grid.warnings[0]
+    seg = segment(grid, min_cell_m=0.05, min_region_m2=0.0)
+    labelled = seg.label_raster[::-1] > 0
+    assert labelled.any() and not (labelled & ~inside).any()
+    fc = polygons.to_feature_collection(seg)
+    assert fc["regionmap"]["warnings"] == list(grid.warnings)
+    # the literal rules, asked for, read the unknown sea as free space
+    literal = load_map(tmp_path / "house.yaml", LoadParameters(literal_thresholds=True))
+    assert literal.free[0, 0] and literal.warnings == ()
+
+
+def test_opaque_rgba_map_saver_image_keeps_its_unknown() -> None:
+    # a trinary map re-saved as opaque RGBA: nav2 averages the opacity in, reading 205 as free (occ 0.147)
+    img = building()
+    rgba = np.dstack([img, img, img, np.full_like(img, 255)])
+    grid = grid_from_image(png(rgba))
+    assert grid.cells[0, 0] == UNKNOWN and grid.cells[40, 40] == FREE and grid.cells[10, 10] == OCCUPIED
+    assert "opacity averaged in" in grid.warnings[0]
+
+
+def test_yaml_as_users_write_it(tmp_path) -> None:
+    # quoted numbers, a boolean negate, a capitalised mode and a key nav2 does not read
+    (tmp_path / "m.pgm").write_bytes(pgm([[254, 0]]))
+    (tmp_path / "m.yaml").write_text(
+        'image: m.pgm\nresolution: "0.1"\norigin: ["1", "2", "0"]\nnegate: "0"\nmode: Trinary\n'
+        'free_thresh: "0.196"\nsaved_by: bob\n'
+    )
+    grid = load_map(tmp_path / "m.yaml")
+    assert grid.resolution == 0.1 and grid.origin == (1.0, 2.0, 0.0)
+    assert grid.cells.tolist() == [[FREE, OCCUPIED]]
+    assert len(grid.warnings) == 1 and "['saved_by']" in grid.warnings[0]
+
+
+ROOM = np.full((6, 8), 254, np.uint8)
+ROOM[0, :] = 0
+
+
+@pytest.mark.parametrize(
+    ("suffix", "data"),
+    [
+        (".png", cv2.imencode(".png", ROOM)[1].tobytes()),
+        (".jpg", cv2.imencode(".jpg", ROOM, [cv2.IMWRITE_JPEG_QUALITY, 100])[1].tobytes()),
+        (".bmp", cv2.imencode(".bmp", ROOM)[1].tobytes()),
+        (".tif", cv2.imencode(".tif", ROOM)[1].tobytes()),
+        (".gif", gif(ROOM)),
+        (".webp", cv2.imencode(".webp", ROOM, [cv2.IMWRITE_WEBP_QUALITY, 101])[1].tobytes()),
+        (".pbm", b"P1\n8 6\n" + b"1 " * 8 + b"0 " * 40),
+        (".pgm", pgm(ROOM.tolist())),
+    ],
+)
+def test_every_format_map_server_reads(tmp_path, suffix: str, data: bytes) -> None:
+    path = tmp_path / f"map{suffix}"
+    path.write_bytes(data)
+    grid = load_map(path, LoadParameters(resolution=0.1))
+    assert grid.shape == (6, 8) and grid.resolution == 0.1
+    assert (grid.cells[-1] == OCCUPIED).all() and (grid.cells[:-1] == FREE).all()
+
+
+def test_format_is_told_by_content_not_by_name(tmp_path) -> None:
+    path = tmp_path / "map.png"
+    path.write_bytes(gif(ROOM))  # a GIF named .png
+    assert load_map(path).shape == (6, 8)
+
+
+def test_grid_warnings_are_a_tuple_of_text() -> None:
+    assert OccupancyGrid(np.zeros((1, 1), np.int8), warnings=["a"]).warnings == ("a",)

@@ -5,6 +5,9 @@ OccupancyGrid JSON; query parameters; content type), the status it must get, the
 error ``type``, and words its ``detail`` must contain so that a client can tell what
 was wrong. Rows that must succeed name a check on the answer instead (``expect``).
 
+``warns`` is text one of the answer's ``regionmap.warnings`` must contain (``""``: no
+warning at all).
+
 The default :class:`service.settings.Settings` limits are assumed (64 MiB body,
 40 000 000 pixels); :data:`LIMITS` repeats them so a change shows up here.
 """
@@ -18,11 +21,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 
 from .build import (
     PNG_MAGIC,
     chunk,
+    gif,
+    header_only,
     occupancy_json,
     pgm,
     pgm_ascii,
@@ -65,6 +71,7 @@ class Case:
     params: tuple[tuple[str, str], ...] = ()  # query parameters in order (a name may repeat)
     parts: Mapping[str, tuple[str, bytes, str]] | None = None
     xfail: str | None = None  # why it fails now and whose file must change
+    warns: str | None = None  # text a regionmap.warnings entry must contain; "" for none at all
 
     def read_body(self) -> bytes:
         """The body as bytes (a streamed body is joined: only for small ones)."""
@@ -78,6 +85,42 @@ class Case:
 _ROOM = room(120, 200)  # 6 m x 10 m at 5 cm: two 6 m x 5 m rooms, a 40 cm door
 _ROOM_PNG = png(_ROOM)
 _ROOM_PGM = pgm(_ROOM)
+_HUGE = "9" * 400  # a 400-digit integer: past any float
+_MAP_SAVER_YAML = (  # nav2's map_saver in trinary mode, with its default thresholds
+    "image: map.pgm\nmode: trinary\nresolution: 0.05\norigin: [-10, -10, 0]\nnegate: 0\n"
+    "occupied_thresh: 0.65\nfree_thresh: 0.25\n"
+)
+
+
+def _house() -> np.ndarray:
+    """A map_saver trinary image: one walled 5 m x 5 m room (254, walls 0) in a sea of unknown gray 205."""
+    img = np.full((140, 140), 205, np.uint8)
+    img[20:120, 20:120] = 0
+    img[21:119, 21:119] = 254
+    return img
+
+
+def _encoded(ext: str, image: np.ndarray, *params: int) -> bytes:
+    ok, buf = cv2.imencode(ext, image, list(params))
+    assert ok
+    return bytes(buf.tobytes())
+
+
+def _pbm(image: np.ndarray) -> bytes:
+    """A raw PBM (P4): bit 1 (black) where the gray image is dark."""
+    h, w = image.shape
+    bits = np.packbits(image < 128, axis=1)
+    return f"P4\n{w} {h}\n".encode() + bits.tobytes()
+
+
+def _with_trailing(data: bytes, total: int, piece: int = 1 << 20) -> Callable[[], Iterable[bytes]]:
+    def gen() -> Iterable[bytes]:
+        yield data
+        block = b"\xa5" * piece
+        for _ in range(total // piece):
+            yield block
+
+    return gen
 _YAML_OK = "image: map.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n" \
            "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n"
 _DEEP = 100_000  # nesting depth beyond any recursive parser's stack
@@ -140,8 +183,9 @@ def _pairs(params: Params | None) -> tuple[tuple[str, str], ...]:
 
 def image(name: str, why: str, data: Body, status: int, type_: str | None = None, *mentions: str,
           ctype: str = "image/png", params: Params | None = None, expect: str | None = None,
-          path: str = "/v1/segment", xfail: str | None = None) -> Case:
-    return Case(name, why, status, type_, mentions, expect, path, data, ctype, _pairs(params), xfail=xfail)
+          path: str = "/v1/segment", xfail: str | None = None, warns: str | None = None) -> Case:
+    return Case(name, why, status, type_, mentions, expect, path, data, ctype, _pairs(params), xfail=xfail,
+                warns=warns)
 
 
 def pgm_case(name: str, why: str, data: bytes, status: int, type_: str | None = None, *mentions: str,
@@ -152,11 +196,12 @@ def pgm_case(name: str, why: str, data: bytes, status: int, type_: str | None = 
 
 def yaml(name: str, why: str, text: str | bytes, status: int, type_: str | None = None, *mentions: str,
          img: bytes = _ROOM_PGM, img_name: str = "map.pgm", expect: str | None = None,
-         xfail: str | None = None) -> Case:
+         xfail: str | None = None, warns: str | None = None, params: Params | None = None) -> Case:
     raw = text.encode() if isinstance(text, str) else text
     parts = {YAML_PART: ("map.yaml", raw, "application/yaml"),
              IMAGE_PART: (img_name, img, "image/x-portable-graymap")}
-    return Case(name, why, status, type_, mentions, expect, parts=parts, xfail=xfail)
+    return Case(name, why, status, type_, mentions, expect, params=_pairs(params), parts=parts, xfail=xfail,
+                warns=warns)
 
 
 def grid_json(name: str, why: str, doc: Any, status: int, type_: str | None = None, *mentions: str,
@@ -220,9 +265,9 @@ CASES: tuple[Case, ...] = (
     image("png_under_limit_no_data", "6000 x 6000 header (under the limit) over a tiny IDAT",
           png_header_only(6000, 6000), 422, BAD, "PNG"),
     image("png_not_an_image", "text sent as image/png", b"hello, I am not a picture\n", 422, BAD,
-          "neither", "PNG", "PGM"),
+          "not one of the accepted formats", "PNG", "PGM", "JPEG", "TIFF"),
     image("png_jpeg_bytes", "JPEG bytes labelled image/png", b"\xff\xd8\xff\xe0\x00\x10JFIF\x00" + b"\0" * 64,
-          422, BAD, "neither", "PNG", "PGM"),
+          422, BAD, "declared as image/png but is a JPEG image", "image/jpeg"),
     image("png_empty_body", "image/png with an empty body (curl --data-binary @missing-file)", b"", 422, BAD,
           "empty"),
     image("png_body_over_limit", "70 MiB image body: 413 while streaming", _junk_stream(70 << 20), 413,
@@ -247,7 +292,8 @@ CASES: tuple[Case, ...] = (
              "maxval"),
     pgm_case("pgm_ascii_nonnumeric", "P2 with a word for a sample", b"P2 2 1 255\n0 abc\n", 422, BAD,
              "non-numeric"),
-    pgm_case("pbm", "bitmap PBM (P4) is not a map format", b"P4 8 1\n\xff", 422, BAD, "PGM"),
+    pgm_case("pbm", "bitmap PBM (P4), all black: map_server reads it, nothing free", b"P4 8 1\n\xff", 200,
+             expect="empty"),
     pgm_case("pgm_0x0", "P5 0 x 0", b"P5 0 0 255\n", 422, BAD, "no pixels"),
     pgm_case("pgm_1x1_free", "one free pixel", b"P5 1 1 255\n\xfe", 200, expect="at_most_one"),
     pgm_case("pgm_1x1_occupied", "one wall pixel", b"P5 1 1 255\n\x00", 200, expect="empty"),
@@ -281,8 +327,10 @@ CASES: tuple[Case, ...] = (
          "resolution"),
     yaml("yaml_missing_image", "no image", "resolution: 0.05\norigin: [0, 0, 0]\n", 422, BAD, "image"),
     yaml("yaml_missing_origin", "no origin", "image: map.pgm\nresolution: 0.05\n", 422, BAD, "origin"),
-    yaml("yaml_extra_key", "a misspelt threshold must not fall back to its default",
-         _YAML_OK + "occupied_treshold: 0.9\n", 422, BAD, "occupied_treshold"),
+    yaml("yaml_extra_key",
+         "a key nav2 does not read is ignored, and named in a warning (a misspelt threshold)",
+         _YAML_OK + "occupied_treshold: 0.9\n", 200, expect="same_as:png_ok",
+         warns="'occupied_thresh' for 'occupied_treshold'"),
     yaml("yaml_resolution_string", "resolution '5cm'", _YAML_OK.replace("0.05", "5cm"), 422, BAD,
          "resolution"),
     yaml("yaml_resolution_bool", "resolution true", _YAML_OK.replace("0.05", "true"), 422, BAD, "resolution"),
@@ -404,8 +452,9 @@ CASES: tuple[Case, ...] = (
           ctype="text/plain"),
     image("ctype_xml", "application/xml", b"<map/>", 415, "unsupported_media_type", "application/json",
           ctype="application/xml"),
-    image("ctype_jpeg", "a real-looking JPEG as image/jpeg", b"\xff\xd8\xff\xe0\x00\x10JFIF\x00", 415,
-          "unsupported_media_type", "image/png", ctype="image/jpeg"),
+    image("ctype_jpeg", "a real-looking JPEG as image/jpeg, cut before its frame header",
+          b"\xff\xd8\xff\xe0\x00\x10JFIF\x00",
+          422, BAD, "JPEG"),
     image("ctype_form", "application/x-www-form-urlencoded", b"map=1", 415, "unsupported_media_type",
           ctype="application/x-www-form-urlencoded"),
     Case("ctype_missing", "a PNG body with no Content-Type", 415, "unsupported_media_type", ("content-type",),
@@ -419,7 +468,7 @@ CASES: tuple[Case, ...] = (
     image("ctype_json_with_png", "PNG bytes sent as application/json", _ROOM_PNG, 422, BAD, "parse",
           ctype="application/json"),
     image("ctype_png_with_json", "JSON sent as image/png", _json(occupancy_json([0])), 422, BAD,
-          "neither", "PNG", "PGM"),
+          "not one of the accepted formats", "PNG", "PGM"),
     # --- parameters (on the baseline PNG) -----------------------------------------------------
     param("param_depth_0", "max_depth 0 (minimum 1)", {"max_depth": "0"}, 422, None, "max_depth"),
     param("param_depth_40", "max_depth 40 (maximum 24)", {"max_depth": "40"}, 422, None, "max_depth"),
@@ -464,6 +513,110 @@ CASES: tuple[Case, ...] = (
     param("param_spectral_ok", "spectral with k 2", {"method": "spectral", "k": "2", "min_region_m2": "0"},
           200,          expect="regions"),
     param("param_max_depth_ok", "max_depth 24 on a 60 x 40 map", {"max_depth": "24"}, 200, expect="regions"),
+    # --- the other image formats map_server reads -----------------------------------------------
+    image("jpeg_ok", "JPEG of the rooms (quality 100)",
+          _encoded(".jpg", _ROOM, cv2.IMWRITE_JPEG_QUALITY, 100), 200, ctype="image/jpeg", expect="regions"),
+    image("bmp_ok", "BMP of the rooms", _encoded(".bmp", _ROOM), 200, ctype="image/bmp",
+          expect="same_as:png_ok"),
+    image("tiff_ok", "TIFF of the rooms", _encoded(".tif", _ROOM), 200, ctype="image/tiff",
+          expect="same_as:png_ok"),
+    image("gif_ok", "GIF of the rooms (gray palette)", gif(_ROOM), 200, ctype="image/gif",
+          expect="same_as:png_ok"),
+    image("webp_ok", "lossless WebP of the rooms", _encoded(".webp", _ROOM, cv2.IMWRITE_WEBP_QUALITY, 101),
+          200, ctype="image/webp", expect="same_as:png_ok"),
+    image("pbm_ok", "raw PBM (P4) of the rooms", _pbm(_ROOM), 200, ctype="image/x-portable-bitmap",
+          expect="same_as:png_ok"),
+    image("octet_gif", "a GIF sent as application/octet-stream", gif(_ROOM), 200,
+          ctype="application/octet-stream", expect="same_as:png_ok"),
+    image("ctype_bmp_with_png", "PNG bytes declared as image/bmp", _ROOM_PNG, 422, BAD, "is a PNG image",
+          "image/png", ctype="image/bmp"),
+    image("jpeg_bomb", "SOF0 claims 60000 x 60000 over no scan data", header_only("jpeg", 60_000, 60_000),
+          413, BIG, "60000x60000", ctype="image/jpeg"),
+    image("bmp_bomb", "BITMAPINFOHEADER claims 60000 x 60000", header_only("bmp", 60_000, 60_000), 413, BIG,
+          "60000x60000", ctype="image/bmp"),
+    image("tiff_bomb", "ImageWidth and ImageLength 60000 over no strips", header_only("tiff", 60_000, 60_000),
+          413, BIG, "60000x60000", ctype="image/tiff"),
+    image("gif_bomb", "logical screen 65535 x 65535", header_only("gif", 65_535, 65_535), 413, BIG,
+          "65535x65535", ctype="image/gif"),
+    image("webp_bomb", "VP8X canvas 2^24 x 2^24", header_only("webp", 2**24, 2**24), 413, BIG,
+          "16777216x16777216", ctype="image/webp"),
+    image("tiff_under_limit_no_data", "a 500 x 400 TIFF header over no strips", header_only("tiff", 500, 400),
+          422, BAD, "TIFF", ctype="image/tiff"),
+    # --- trailing data ---------------------------------------------------------------------------
+    image("png_trailing_60mb", "60 MB of junk after the PNG's IEND", _with_trailing(_ROOM_PNG, 60 << 20), 422,
+          BAD, "bytes follow the PNG's IEND chunk", "1024"),
+    image("png_trailing_slack", "1 KiB of NUL padding after IEND is tolerated", _ROOM_PNG + b"\0" * 1024, 200,
+          expect="same_as:png_ok"),
+    pgm_case("pgm_trailing_1mb", "1 MB after the last pixel of a P5", _ROOM_PGM + b"\0" * (1 << 20), 422, BAD,
+             "bytes follow the P5 image's last pixel"),
+    # --- map_saver's trinary images --------------------------------------------------------------
+    yaml("yaml_map_saver_trinary",
+         "map_saver's map (free_thresh 0.25): the unknown 205 around the house stays "
+         "unknown, one room, a warning", _MAP_SAVER_YAML, 200, img=pgm(_house()), expect="one_region",
+         warns="pixels of gray 205 are read as unknown"),
+    yaml("yaml_map_saver_literal",
+         "the same with literal_thresholds: 205 is free, the outside becomes regions",
+         _MAP_SAVER_YAML, 200, img=pgm(_house()), params={"literal_thresholds": "true"}, expect="regions",
+         warns=""),
+    image("png_rgba_map_saver",
+          "an opaque RGBA copy of a map_saver map: alpha averaged in would make 205 free",
+          png(np.dstack([_house()] * 3 + [np.full_like(_house(), 255)])), 200, expect="one_region",
+          warns="opacity averaged in"),
+    image("png_rgba_map_saver_literal", "the same, literally: the outside is free",
+          png(np.dstack([_house()] * 3 + [np.full_like(_house(), 255)])), 200,
+          params={"literal_thresholds": "1"}, expect="regions", warns=""),
+    param("param_literal_thresholds_bad", "literal_thresholds 'maybe'", {"literal_thresholds": "maybe"}, 422,
+          None, "literal_thresholds"),
+    grid_json("json_literal_thresholds", "literal_thresholds with an OccupancyGrid",
+              occupancy_json(_room_cells()),
+              422, PARAM, "literal_thresholds", "image maps", params={"literal_thresholds": "true"}),
+    # --- YAML as yaml-cpp reads it ----------------------------------------------------------------
+    yaml("yaml_quoted_numbers", "resolution: \"0.05\", negate: \"0\", quoted origin and thresholds",
+         'image: map.pgm\nresolution: "0.05"\norigin: ["0", "0", "0"]\nnegate: "0"\noccupied_thresh: "0.65"\n'
+         "free_thresh: '0.196'\nmode: Trinary\n", 200, expect="same_as:png_ok", warns=""),
+    yaml("yaml_negate_no", "negate: no (a yaml-cpp boolean)", _YAML_OK.replace("negate: 0", "negate: no"),
+         200, expect="same_as:png_ok"),
+    yaml("yaml_sexagesimal_yaw", "yaw 1:20:30 is text for ROS (YAML 1.1 would read 4830)",
+         _YAML_OK.replace("[0.0, 0.0, 0.0]", "[0.0, 0.0, 1:20:30]"), 422, BAD, "origin yaw", "'1:20:30'"),
+    yaml("yaml_5000_digit_resolution", "a 5000-digit integer as resolution",
+         _YAML_OK.replace("resolution: 0.05", "resolution: " + "9" * 5000), 422, BAD, "resolution",
+         "5000 characters"),
+    yaml("yaml_5000_digit_unknown_key", "a 5000-digit integer under a key nav2 does not read: ignored",
+         _YAML_OK + "scan_count: " + "9" * 5000 + "\n", 200, expect="same_as:png_ok", warns="scan_count"),
+    yaml("yaml_400_digit_resolution", "a 400-digit resolution", _YAML_OK.replace("0.05", _HUGE), 422, BAD,
+         "resolution"),
+    yaml("yaml_400_digit_origin", "a 400-digit origin x", _YAML_OK.replace("[0.0,", f"[{_HUGE},"), 422, BAD,
+         "origin x"),
+    yaml("yaml_400_digit_free_thresh", "a 400-digit free_thresh", _YAML_OK.replace("0.196", _HUGE), 422, BAD,
+         "free_thresh"),
+    yaml("yaml_origin_1e308", "origin [1e308, 1e308, 0]",
+         _YAML_OK.replace("[0.0, 0.0, 0.0]", "[1e308, 1e308, 0]"), 422, BAD, "origin x", "1e+08"),
+    yaml("yaml_resolution_huge", "resolution 1e6 m/pixel", _YAML_OK.replace("0.05", "1e6"), 422, BAD,
+         "resolution", "1000"),
+    # --- every number bounded ---------------------------------------------------------------------
+    param("param_origin_1e308", "origin=1e308,1e308,0 (was stored, then every read 500)",
+          {"origin": "1e308,1e308,0"}, 422, None, "origin x", "1e+08"),
+    param("param_origin_400_digits", "a 400-digit origin x", {"origin": f"{_HUGE},0,0"}, 422, None, "origin"),
+    param("param_resolution_400_digits", "a 400-digit resolution", {"resolution": _HUGE}, 422, None,
+          "resolution", "400 characters"),
+    param("param_free_thresh_400_digits", "a 400-digit free_thresh", {"free_thresh": _HUGE}, 422, None,
+          "free_thresh"),
+    param("param_yaw_huge", "yaw 1e9 rad", {"origin": "0,0,1e9"}, 422, None, "origin yaw"),
+    param("param_resolution_max", "1000 m/pixel, the largest accepted: the 200 x 120 map spans 200 km",
+          {"resolution": "1000", "min_region_m2": "0"}, 200, expect="regions"),
+    grid_json("json_origin_1e308", "position (1e308, 1e308)",
+              occupancy_json(_room_cells(), origin={"position": {"x": 1e308, "y": 1e308, "z": 0.0}}),
+              422, BAD, "info.origin.position.x"),
+    grid_json("json_resolution_400_digits", "a 400-digit resolution",
+              occupancy_json([0], resolution=10**400), 422, BAD, "info.resolution", "401 digits"),
+    grid_json("json_orientation_w_400_digits", "a 400-digit orientation.w",
+              occupancy_json([0], origin={"orientation": {"x": 0, "y": 0, "z": 0, "w": 10**400}}), 422, BAD,
+              "info.origin.orientation.w"),
+    grid_json("json_5000_digit_resolution", "a 5000-digit resolution: no JSON parser reads it",
+              b'{"info": {"resolution": ' + b"9" * 5000 + b', "width": 1, "height": 1}, "data": [0]}',
+              422, BAD, "parse"),
+    grid_json("json_extent_huge", "1000 m/cell over 200000 cells: 2e8 m a side",
+              occupancy_json([0] * 200_000, resolution=1000), 422, BAD, "spans"),
     # --- /v1/render -----------------------------------------------------------------------------
     image("render_ok", "the picture of the baseline", _ROOM_PNG, 200, path="/v1/render", expect="png"),
     image("render_truncated", "render a truncated PNG", _ROOM_PNG[:60], 422, BAD, "PNG", path="/v1/render"),
