@@ -60,6 +60,7 @@ PoolDep = Annotated[WorkerPool, Depends(get_pool)]
 _ERRORS: dict[int | str, dict[str, Any]] = {
     status: {"model": ErrorPublic, "description": text}
     for status, text in (
+        (400, "a multipart body that does not parse (no boundary, broken part headers)"),
         (401, "API token missing (only when the server has one)"),
         (403, "API token wrong"),
         (408, "the request body did not arrive within the body time limit"),

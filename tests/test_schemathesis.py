@@ -33,7 +33,9 @@ _DB = Path(tempfile.mkdtemp(prefix="regionmap-schemathesis-")) / "maps.db"
 app = create_app(Settings(max_body_bytes=1 << 20, max_pixels=250_000, request_timeout_s=20.0,
                           database_url=f"sqlite:///{_DB}"))
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
-schemathesis.serializer.alias("image/x-portable-graymap", "application/octet-stream")  # raw bytes, like PNG
+for _media in ("image/x-portable-graymap", "image/x-portable-anymap", "image/x-portable-pixmap",
+               "image/x-portable-bitmap", "image/bmp", "image/x-ms-bmp", "image/tiff"):
+    schemathesis.serializer.alias(_media, "application/octet-stream")  # raw bytes, like PNG
 
 _ALLOW = ("OPTIONS answers 405 with only one method in Allow: Starlette matches one APIRoute per method, "
           "and RFC 9110 wants every method of the resource in Allow (service/app.py or service/maps_api.py)")

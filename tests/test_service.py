@@ -337,7 +337,7 @@ def test_unknown_yaml_key_is_ignored_with_a_warning(client: TestClient) -> None:
         ({"yaml": ("m.yaml", b"image: m.pgm\n", "application/yaml")}, ["image"]),  # no image part
         ({"image": ("m.pgm", b"P5 1 1 255\n\x00", PGM), "extra": ("x", b"1", "text/plain")},
          ["unknown multipart part", "extra"]),
-        ({"image": ("m.pgm", b"GIF89a....", "image/gif")}, ["PNG", "PGM"]),
+        ({"image": ("m.pgm", b"<svg></svg>", "image/svg+xml")}, ["accepted formats", "PNG", "PGM", "JPEG"]),
         ({"image": ("m.pgm", b"", PGM)}, ["empty"]),
         ({"image": ("m.pgm", b"P5 4 4 255\n\x00", PGM)}, ["truncated"]),
     ],
@@ -381,7 +381,7 @@ def test_declared_type_must_match_the_bytes(client: TestClient) -> None:
     "headers",
     [
         {"content-type": "text/plain"},
-        {"content-type": "image/jpeg"},
+        {"content-type": "image/svg+xml"},
         {"content-type": "application/x-www-form-urlencoded"},
         {},  # no Content-Type at all
     ],
@@ -394,7 +394,7 @@ def test_unsupported_media_type_is_415_with_the_accepted_list(client: TestClient
 
 def test_octet_stream_that_is_no_image_is_415(client: TestClient) -> None:
     headers = {"content-type": "application/octet-stream"}
-    r = client.post("/v1/segment", content=b"GIF89a" + bytes(100), headers=headers)
+    r = client.post("/v1/segment", content=b"PK\x03\x04" + bytes(100), headers=headers)  # a ZIP
     assert_error(r, 415, "unsupported_media_type", "octet-stream", "image/png")
 
 
