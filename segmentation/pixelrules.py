@@ -20,7 +20,9 @@ channels (1 gray, 3 RGB) with samples ``0..maxval`` (255, 65535 or a PGM ``maxva
 
 Occupancy is thus a function of one integer per pixel (the sum, at most
 ``4 * 65535``): it is computed once per possible sum (:func:`occupancy_lut`) and
-looked up, one pass over the image.
+looked up, one pass over the image. A gray image, or a colour one whose channels are
+all equal and which is fully opaque (most maps), is looked up by its gray value
+directly; only true colour and partly transparent images pay for the per-pixel sum.
 
 map_saver's trinary images
     nav2's map_saver writes a trinary map as gray 0 (occupied), 205 (unknown) and
@@ -128,27 +130,26 @@ def _sum_index(samples: ImageSamples, *, with_alpha: bool) -> tuple[NDArray[np.u
     return total, colour + with_alpha
 
 
-def _opaque(samples: ImageSamples) -> bool:
-    return not samples.has_alpha or bool(samples.pixels[:, :, -1].min() == samples.maxval)
-
-
-def _map_saver_gray(samples: ImageSamples) -> tuple[NDArray[np.uint8], int] | None:
-    """The gray channel and its count of 205 pixels, if ``samples`` is a map_saver trinary image."""
-    if samples.maxval != 255 or samples.pixels.dtype != np.uint8 or not _opaque(samples):
-        return None
+def _opaque_gray(samples: ImageSamples) -> NDArray[np.unsignedinteger] | None:
+    """The one channel of an image whose colour channels are equal and which is fully opaque, else None."""
     px = samples.pixels
-    gray = px if px.ndim == 2 else np.ascontiguousarray(px[:, :, 0])
+    if px.ndim == 2:
+        return px
+    if samples.has_alpha and px[:, :, -1].min() != samples.maxval:
+        return None
+    colour = px.shape[2] - samples.has_alpha
+    if any(not np.array_equal(px[:, :, 0], px[:, :, k]) for k in range(1, colour)):
+        return None
+    return np.ascontiguousarray(px[:, :, 0])
+
+
+def _map_saver_count(gray: NDArray[np.unsignedinteger]) -> int:
+    """How many 205 pixels ``gray`` (8-bit) has if it holds only map_saver's trinary values, else 0."""
     kind = np.full(256, 2, dtype=np.int8)  # 0: occupied or free, 1: unknown, 2: no map_saver value
     kind[[MAP_SAVER_TRINARY["occupied"], MAP_SAVER_TRINARY["free"]]] = 0
     kind[MAP_SAVER_TRINARY["unknown"]] = 1
     kinds = _look_up(kind, gray)
-    if kinds.max() != 1:
-        return None
-    if px.ndim == 3:
-        colour = px.shape[2] - samples.has_alpha
-        if any(not np.array_equal(px[:, :, 0], px[:, :, k]) for k in range(1, colour)):
-            return None
-    return gray, int(np.count_nonzero(kinds))
+    return int(np.count_nonzero(kinds)) if kinds.max() == 1 else 0
 
 
 def _describe(value: int) -> str:
@@ -183,28 +184,32 @@ def apply_rules(
         literal rules.
     """
     with_alpha = mode is MapMode.TRINARY and samples.has_alpha
-    index, n = _sum_index(samples, with_alpha=with_alpha)
-    lut = occupancy_lut(mode=mode, negate=negate, occupied_thresh=occupied_thresh, free_thresh=free_thresh,
-                        maxval=samples.maxval, n=n)
-    if mode is MapMode.TRINARY and not literal:
-        unknown = MAP_SAVER_TRINARY["unknown"]
-        # the sum a 205 pixel has in this image: 205, 3 x 205, or 3 x 205 + 255 with opacity
-        literal_value = int(lut[unknown * (1 if n == 1 else 3) + (samples.maxval if n == 4 else 0)])
-        trinary = _map_saver_gray(samples) if literal_value != UNKNOWN and samples.maxval == 255 else None
-        if trinary is not None:
-            gray, count = trinary
-            per_gray = lut[np.arange(256) * (1 if n == 1 else 3) + (255 if n == 4 else 0)]
-            per_gray[unknown] = UNKNOWN
-            opacity = ", opacity averaged in" if n == 4 else ""
-            warning = (
-                f"the map image holds only map_saver's trinary gray values "
-                f"{sorted(MAP_SAVER_TRINARY.values())}: its {count} pixels of gray {unknown} are read as "
-                f"unknown, where the literal map_server rules (free_thresh {free_thresh:g}, occupied_thresh "
-                f"{occupied_thresh:g}, negate {int(negate)}{opacity}) would read them as "
-                f"{_describe(literal_value)}; set literal_thresholds to apply the rules literally"
-            )
-            return _look_up(per_gray, gray), (warning,)
-    out = _look_up(lut, index)
-    if mode is MapMode.SCALE and samples.has_alpha:
-        out = np.where(samples.pixels[:, :, -1] < samples.maxval, np.int8(UNKNOWN), out)
-    return out, ()
+
+    def table(n: int) -> NDArray[np.int8]:
+        return occupancy_lut(mode=mode, negate=negate, occupied_thresh=occupied_thresh,
+                             free_thresh=free_thresh, maxval=samples.maxval, n=n)
+
+    gray = _opaque_gray(samples)
+    if gray is None:  # true colour, or not opaque: one index per pixel, the sum of its samples
+        index, n = _sum_index(samples, with_alpha=with_alpha)
+        out = _look_up(table(n), index)
+        if mode is MapMode.SCALE and samples.has_alpha:
+            out = np.where(samples.pixels[:, :, -1] < samples.maxval, np.int8(UNKNOWN), out)
+        return out, ()
+    # gray and opaque (most maps): the table is indexed by the gray value itself
+    values = np.arange(samples.maxval + 1)
+    per_gray = table(4)[3 * values + samples.maxval] if with_alpha else table(1)
+    unknown = MAP_SAVER_TRINARY["unknown"]
+    warnings: tuple[str, ...] = ()
+    if (mode is MapMode.TRINARY and not literal and samples.maxval == 255 and gray.dtype == np.uint8
+            and per_gray[unknown] != UNKNOWN and (count := _map_saver_count(gray))):
+        opacity = ", opacity averaged in" if with_alpha else ""
+        warnings = (
+            f"the map image holds only map_saver's trinary gray values "
+            f"{sorted(MAP_SAVER_TRINARY.values())}: its {count} pixels of gray {unknown} are read as "
+            f"unknown, where the literal map_server rules (free_thresh {free_thresh:g}, occupied_thresh "
+            f"{occupied_thresh:g}, negate {int(negate)}{opacity}) would read them as "
+            f"{_describe(int(per_gray[unknown]))}; set literal_thresholds to apply the rules literally",
+        )
+        per_gray[unknown] = UNKNOWN
+    return _look_up(per_gray, gray), warnings

@@ -53,13 +53,19 @@ def every_value(maxval: int, layout: str) -> ImageSamples:
     if layout == "rgba":
         g, a = np.meshgrid(v, v, indexing="ij")
         return ImageSamples(np.stack([g, g, g, a], axis=-1).astype(dtype), maxval, True, "test")
+    if layout == "rgba_opaque":  # gray stored as opaque RGBA: one channel carries it
+        return ImageSamples(np.stack([v, v, v, np.full_like(v, maxval)], axis=-1)[None], maxval, True, "test")
+    if layout == "colour":  # 65536 random true-colour pixels
+        rgb = np.random.default_rng(0).integers(0, maxval + 1, (256, 256, 3)).astype(dtype)
+        return ImageSamples(rgb, maxval, False, "test")
     raise ValueError(layout)
 
 
 CASES = [
     (maxval, layout, mode, negate, thresholds)
     for maxval, layout in [(255, "gray"), (65535, "gray"), (1000, "gray"), (255, "rgb"), (255, "gray_alpha"),
-                           (255, "rgba"), (1, "gray")]
+                           (255, "rgba"), (255, "rgba_opaque"), (65535, "rgba_opaque"), (255, "colour"),
+                           (1, "gray")]
     for mode, negate, thresholds in itertools.product(MapMode, (False, True), THRESHOLDS)
 ]
 
