@@ -169,3 +169,27 @@ def test_a_tool_command_without_the_tools_says_so() -> None:
             "sys.exit(service.cli.main(['bench']))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert r.returncode == 1 and "needs the developer tools (service.tools)" in r.stderr, r.stderr
+
+
+def test_load_warnings_go_to_stderr(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # in process (the console script on PATH may be another checkout): a map_saver map, free_thresh 0.25
+    import numpy as np
+
+    from service.cli import main
+
+    img = np.full((140, 140), 205, np.uint8)  # a walled room in a sea of unknown gray
+    img[20:120, 20:120] = 0
+    img[21:119, 21:119] = 254
+    (tmp_path / "house.pgm").write_bytes(b"P5\n140 140\n255\n" + img.tobytes())
+    yaml_path = tmp_path / "house.yaml"
+    yaml_path.write_text("image: house.pgm\nmode: trinary\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
+                         "occupied_thresh: 0.65\nfree_thresh: 0.25\n")
+    out = tmp_path / "house.geojson"
+    assert main(["segment", str(yaml_path), "-o", str(out)]) == 0
+    first, last = capsys.readouterr().err.splitlines()
+    assert first.startswith("regionmap: warning: the map image holds only map_saver's trinary gray values")
+    assert "1 regions" in last
+    warning = first.removeprefix("regionmap: warning: ")
+    assert json.loads(out.read_text())["regionmap"]["warnings"] == [warning]
+    assert main(["segment", str(yaml_path), "-o", str(out), "--literal-thresholds"]) == 0
+    assert "regionmap: warning" not in capsys.readouterr().err  # the literal rules, asked for: 205 is free
