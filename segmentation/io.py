@@ -170,7 +170,7 @@ def grid_from_image(
         samples, mode=params.mode, negate=params.negate, occupied_thresh=params.occupied_thresh,
         free_thresh=params.free_thresh, literal=params.literal_thresholds,
     )
-    return OccupancyGrid(np.ascontiguousarray(occ[::-1]), params.resolution, params.origin,
+    return OccupancyGrid(occ, params.resolution, params.origin,
                          (*params.warnings, *warnings))
 
 

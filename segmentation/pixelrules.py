@@ -103,12 +103,31 @@ def occupancy_lut(
     return out
 
 
-def _look_up(lut: NDArray[np.int8], index: NDArray[np.unsignedinteger]) -> NDArray[np.int8]:
-    if index.dtype == np.uint8 and lut.size == 256:
-        import cv2  # OpenCV's LUT is several times faster than numpy's take on 8-bit images
+_LUT_BLOCK_PIXELS = 1 << 17  # below OpenCV's threshold for splitting a LUT over its thread pool
 
-        return np.asarray(cv2.LUT(index, lut.view(np.uint8))).view(np.int8)
-    return lut[index]
+
+def _look_up(lut: NDArray[np.int8], index: NDArray[np.unsignedinteger]) -> NDArray[np.int8]:
+    """``lut[index]`` with the rows in reverse order (image rows to grid rows), in one pass.
+
+    An 8-bit image goes through OpenCV's LUT, several times faster than numpy's gather,
+    in row blocks small enough for OpenCV to run them on this thread (its pool's workers
+    spin after a parallel call and would take the CPU from the work that follows); each
+    block's rows are reversed into a buffer that stays in cache.
+    """
+    if index.dtype != np.uint8 or lut.size != 256:
+        return lut[index[::-1]]
+    import cv2  # here: the service's request parsing does not need OpenCV
+
+    height, width = index.shape
+    out = np.empty((height, width), dtype=np.uint8)
+    block = np.empty((max(1, _LUT_BLOCK_PIXELS // max(1, width)), width), dtype=np.uint8)
+    table = lut.view(np.uint8)
+    upside_down = index[::-1]
+    for top in range(0, height, len(block)):
+        rows = min(len(block), height - top)
+        np.copyto(block[:rows], upside_down[top : top + rows])
+        cv2.LUT(block[:rows], table, dst=out[top : top + rows])
+    return out.view(np.int8)
 
 
 def _sum_index(samples: ImageSamples, *, with_alpha: bool) -> tuple[NDArray[np.unsignedinteger], int]:
@@ -178,7 +197,8 @@ def apply_rules(
     Returns
     -------
     occupancy : ndarray of int8, shape (height, width)
-        **Image** row order (row 0 at the top).
+        **Grid** row order (row 0 at the bottom: the image flipped, as
+        :class:`~segmentation.grid.OccupancyGrid` wants it), C-contiguous.
     warnings : tuple of str
         Set when a map_saver trinary image's 205 gray was kept unknown against the
         literal rules.
@@ -194,7 +214,7 @@ def apply_rules(
         index, n = _sum_index(samples, with_alpha=with_alpha)
         out = _look_up(table(n), index)
         if mode is MapMode.SCALE and samples.has_alpha:
-            out = np.where(samples.pixels[:, :, -1] < samples.maxval, np.int8(UNKNOWN), out)
+            out = np.where(samples.pixels[::-1, :, -1] < samples.maxval, np.int8(UNKNOWN), out)
         return out, ()
     # gray and opaque (most maps): the table is indexed by the gray value itself
     values = np.arange(samples.maxval + 1)

@@ -79,7 +79,7 @@ def test_lookup_table_matches_the_reference_on_every_value(
     got, _ = apply_rules(samples, mode=mode, negate=negate, occupied_thresh=occupied_thresh,
                          free_thresh=free_thresh, literal=True)
     want = reference(samples, mode=mode, negate=negate, free_thresh=free_thresh,
-                     occupied_thresh=occupied_thresh)
+                     occupied_thresh=occupied_thresh)[::-1]  # grid rows: the image flipped
     assert got.shape == want.shape == samples.pixels.shape[:2]
     bad = np.argwhere(got != want)
     assert bad.size == 0, [(samples.pixels[tuple(i)].tolist(), int(got[tuple(i)]), int(want[tuple(i)]))
@@ -125,6 +125,7 @@ def test_map_saver_trinary_keeps_its_unknown(samples: ImageSamples, free_thresh:
                                              literal: bool, unknown_cell: int | None, warned: bool) -> None:
     occ, warnings = apply_rules(samples, mode=MapMode.TRINARY, negate=negate, occupied_thresh=0.65,
                                 free_thresh=free_thresh, literal=literal)
+    occ = occ[::-1]  # image rows, as MAP_SAVER is written
     if unknown_cell is not None:
         assert occ[0, 1] == unknown_cell
     assert occ[0, 0] == (FREE if negate else OCCUPIED) and occ[0, 2] == (OCCUPIED if negate else FREE)
@@ -149,4 +150,15 @@ def test_other_modes_are_literal(mode: MapMode) -> None:
     occ, warnings = apply_rules(image(MAP_SAVER), mode=mode, negate=False, occupied_thresh=0.65,
                                 free_thresh=0.25)
     assert warnings == ()
-    assert occ[0, 1] != UNKNOWN or mode is MapMode.RAW  # raw: 205 is out of 0..100, unknown by the rules
+    assert occ[-1, 1] != UNKNOWN or mode is MapMode.RAW  # raw: 205 is out of 0..100, unknown by the rules
+
+
+@pytest.mark.parametrize("shape", [(1001, 300), (3, 200_000), (140_000, 1)])
+def test_large_images_are_looked_up_in_blocks_and_flipped(shape: tuple[int, int]) -> None:
+    # several row blocks, the last one short; and the extremes of one row and one column
+    gray = np.random.default_rng(1).integers(0, 256, shape).astype(np.uint8)
+    samples = ImageSamples(gray, 255, False, "test")
+    rules = {"mode": MapMode.SCALE, "negate": False, "free_thresh": 0.25, "occupied_thresh": 0.65}
+    got, _ = apply_rules(samples, **rules)
+    assert got.flags.c_contiguous
+    assert np.array_equal(got, reference(samples, **rules)[::-1])
