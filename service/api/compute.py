@@ -20,7 +20,7 @@ from .deps import NEEDS_TOKEN, PoolDep, StateDep
 __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["regions"])
-_ERRORS = responses(401, 403, 408, 413, 415, 422, 503)
+_ERRORS = responses(400, 401, 403, 408, 413, 415, 422, 503)
 
 
 @router.post(

@@ -74,7 +74,7 @@ def list_categories() -> dict[str, Any]:
     status_code=201,
     response_model=MapPublic,
     dependencies=NEEDS_TOKEN,
-    responses=responses(401, 403, 408, 413, 415, 422, 503),
+    responses=responses(400, 401, 403, 408, 413, 415, 422, 503),
 )
 async def create_map(request: Request, state: StateDep, pool: PoolDep, store: StoreDep) -> JSONResponse:
     """Upload a map exactly as for ``POST /v1/segment`` (multipart YAML + image, a bare PNG/PGM, or
