@@ -157,7 +157,8 @@ def to_feature_collection(
         ``disconnected``. A passage has ``region_a < region_b`` (the ids of the two
         regions it joins) and ``length_m``, and no Feature id. Every property is a
         scalar, so GIS readers (GDAL's GeoJSON driver, GeoPackage) read them as typed
-        columns.
+        columns. ``regionmap.warnings`` lists what loading the map noticed (the grid's
+        ``warnings``: a map_saver image's unknown gray kept, YAML keys ignored).
 
     Notes
     -----
@@ -198,5 +199,6 @@ def to_feature_collection(
         "simplify_m": shapes.simplify_m,
         "simplify_m_requested": simplify_m,
         "n_regions": len(shapes),
+        "warnings": list(grid.warnings),
     }
     return {"type": "FeatureCollection", "features": features, FOREIGN_MEMBER: meta}

@@ -157,6 +157,8 @@ def responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
         kinds = dict.fromkeys(f"{kind}: {text}" for _, s, kind, text in ERRORS if s == status)
         if status == 422:
             kinds[f"{_BAD_BODY_TYPE}: a JSON body that does not parse"] = None
+        if status == 400:
+            kinds["bad_request: a multipart body that does not parse (no boundary, bad part headers)"] = None
         if not kinds:
             raise ValueError(f"no error class answers {status}")
         out[status] = {"model": ErrorPublic, "description": "; ".join(kinds)}

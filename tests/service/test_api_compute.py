@@ -313,7 +313,7 @@ def test_yaml_image_name_need_not_match_the_part(client: TestClient) -> None:
         (b"image: [unclosed", ["YAML"]),  # not YAML
         (b"- just\n- a list\n", ["mapping"]),
         (b"image: a.pgm\nresolution: 0.05\n", ["origin"]),  # a required key missing
-        (b"image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nresolutoin: 1\n", ["resolutoin"]),  # typo
+        (b"image: a.pgm\nresolution: 1:20:30\norigin: [0, 0, 0]\n", ["resolution", "1:20:30"]),  # text in ROS
         (b"image: a.pgm\nresolution: fine\norigin: [0, 0, 0]\n", ["resolution"]),
         (b"image: a.pgm\nresolution: 0.05\norigin: [0, 0]\n", ["origin"]),
     ],
@@ -322,13 +322,22 @@ def test_bad_yaml_is_422(client: TestClient, yaml_text: bytes, mentions: list[st
     assert_error(client.post("/v1/segment", files=form(yaml=yaml_text)), 422, "invalid_map", *mentions)
 
 
+def test_unknown_yaml_key_is_ignored_with_a_warning(client: TestClient) -> None:
+    # nav2 ignores keys it does not read; a misspelt one is named in the warnings, with its nearest key
+    text = b"image: a.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nresolutoin: 1\n"
+    r = client.post("/v1/segment", files=form(yaml=text))
+    assert r.status_code == 200, r.text
+    (warning,) = r.json()["regionmap"]["warnings"]
+    assert "['resolutoin']" in warning and "'resolution' for 'resolutoin'" in warning
+
+
 @pytest.mark.parametrize(
     ("files", "mentions"),
     [
         ({"yaml": ("m.yaml", b"image: m.pgm\n", "application/yaml")}, ["image"]),  # no image part
         ({"image": ("m.pgm", b"P5 1 1 255\n\x00", PGM), "extra": ("x", b"1", "text/plain")},
          ["unknown multipart part", "extra"]),
-        ({"image": ("m.pgm", b"GIF89a....", "image/gif")}, ["PNG", "PGM"]),
+        ({"image": ("m.pgm", b"<svg></svg>", "image/svg+xml")}, ["accepted formats", "PNG", "PGM", "JPEG"]),
         ({"image": ("m.pgm", b"", PGM)}, ["empty"]),
         ({"image": ("m.pgm", b"P5 4 4 255\n\x00", PGM)}, ["truncated"]),
     ],
@@ -372,7 +381,7 @@ def test_declared_type_must_match_the_bytes(client: TestClient) -> None:
     "headers",
     [
         {"content-type": "text/plain"},
-        {"content-type": "image/jpeg"},
+        {"content-type": "image/svg+xml"},
         {"content-type": "application/x-www-form-urlencoded"},
         {},  # no Content-Type at all
     ],
@@ -385,7 +394,7 @@ def test_unsupported_media_type_is_415_with_the_accepted_list(client: TestClient
 
 def test_octet_stream_that_is_no_image_is_415(client: TestClient) -> None:
     headers = {"content-type": "application/octet-stream"}
-    r = client.post("/v1/segment", content=b"GIF89a" + bytes(100), headers=headers)
+    r = client.post("/v1/segment", content=b"PK\x03\x04" + bytes(100), headers=headers)  # a ZIP
     assert_error(r, 415, "unsupported_media_type", "octet-stream", "image/png")
 
 
