@@ -8,14 +8,26 @@ event loop only awaits futures, so /healthz answers while maps are being segment
 
 Processes are started with ``spawn``: forking a process that runs an event loop and
 threads is unsafe (and deprecated in Python 3.12+).
+
+Workers die with the server, even when it is killed with SIGKILL and no shutdown code
+runs: on Linux the kernel sends them SIGKILL when their parent goes
+(``prctl(PR_SET_PDEATHSIG)``), and everywhere a watchdog thread in each worker exits
+once its parent process id changes (the worker was re-parented).
 """
 
 from __future__ import annotations
 
 import asyncio
+import ctypes
+import ctypes.util
 import logging
 import multiprocessing
+import os
 import resource
+import signal
+import sys
+import threading
+import time
 from collections.abc import Awaitable, Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -30,13 +42,40 @@ __all__ = ["WorkerPool"]
 
 log = logging.getLogger("regionmap.service")
 _POLL_S = 0.25  # how often a working request checks that its client is still there
+_PARENT_POLL_S = 1.0  # how often a worker's watchdog checks that its parent is alive
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 T = TypeVar("T")
 
 
-def _limit_memory(limit_bytes: int) -> None:
-    """Worker initializer: cap the address space, so a huge map raises MemoryError in its worker."""
+def _init_worker(parent_pid: int, limit_bytes: int, death_signal: bool = True) -> None:
+    """Worker initializer: die with the parent, and cap the address space (a huge map raises
+    MemoryError in its worker instead of taking the machine's memory)."""
+    if death_signal:
+        _set_parent_death_signal()
+    threading.Thread(target=_watch_parent, args=(parent_pid,), name="parent-watchdog", daemon=True).start()
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(0)
     if limit_bytes > 0:
         resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+
+
+def _set_parent_death_signal() -> bool:
+    """Ask Linux to SIGKILL this process when the thread that started it exits; False elsewhere.
+
+    The kernel ties the signal to the parent *thread*: the pool starts its workers from
+    the event loop's thread, which lives as long as the server.
+    """
+    if not sys.platform.startswith("linux"):
+        return False
+    libc = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    return bool(libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0)
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Exit the process as soon as ``parent_pid`` is no longer its parent (it died; we were re-parented)."""
+    while os.getppid() == parent_pid:
+        time.sleep(_PARENT_POLL_S)
+    os._exit(0)
 
 
 class _Slot:
@@ -44,8 +83,8 @@ class _Slot:
 
     def __init__(self, index: int, context: Any, memory_bytes: int = 0) -> None:
         self.index = index
-        self.executor = ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_limit_memory,
-                                            initargs=(memory_bytes,))
+        self.executor = ProcessPoolExecutor(max_workers=1, mp_context=context, initializer=_init_worker,
+                                            initargs=(os.getpid(), memory_bytes))
         self.warm: Future[bool] = self.executor.submit(warm_up)
 
     def kill(self) -> None:

@@ -56,8 +56,7 @@ class ServerProcess:
                 stderr=subprocess.STDOUT,
                 env=self.env,
                 cwd=ROOT,
-                # its own process group, so a kill takes the worker processes too (they outlive a
-                # SIGKILLed parent otherwise)
+                # its own process group, so that stop() can sweep up whatever a failed test leaves
                 start_new_session=True,
             )
         deadline = time.monotonic() + timeout_s
@@ -81,6 +80,12 @@ class ServerProcess:
             os.killpg(self.proc.pid, signal.SIGKILL)
         self.proc.wait(10)
 
+    def kill_server(self) -> None:
+        """SIGKILL to the server process alone: its workers must notice and exit by themselves."""
+        if self.proc is not None:
+            self.proc.kill()
+            self.proc.wait(10)
+
     def stop(self) -> None:
         """SIGTERM (a clean shutdown), then SIGKILL to whatever of the group is left."""
         if self.proc is not None and self.proc.poll() is None:
@@ -91,3 +96,32 @@ class ServerProcess:
 
     def logs(self) -> str:
         return self.log.read_text(errors="replace") if self.log.exists() else ""
+
+
+def descendants(pid: int) -> set[int]:
+    """Every living process below ``pid`` (Linux /proc), e.g. a server's workers and resource tracker."""
+    children: dict[int, list[int]] = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        with contextlib.suppress(OSError, ValueError, IndexError):
+            # the command name (field 2) may hold spaces: the parent pid is the 2nd field after ")"
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            children.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found: set[int] = set()
+    todo = [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            if child not in found:
+                found.add(child)
+                todo.append(child)
+    return found
+
+
+def alive(pids: set[int]) -> set[int]:
+    """Those of ``pids`` that still run (zombies count as gone)."""
+    out = set()
+    for pid in pids:
+        with contextlib.suppress(OSError, IndexError):
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+            if state != "Z":
+                out.add(pid)
+    return out

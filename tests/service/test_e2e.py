@@ -23,6 +23,7 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
+from _server import ServerProcess, alive, descendants, free_port
 
 pytestmark = pytest.mark.e2e
 
@@ -31,47 +32,15 @@ NAMES = ["floorplan", "floorplan_clutter", "extreme", "island", "office_1000"]
 MAX_BODY = 48 << 20
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-class Server:
-    def __init__(self, port: int, proc: subprocess.Popen[bytes], log: Path) -> None:
-        self.port, self.proc, self.log = port, proc, log
-        self.url = f"http://127.0.0.1:{port}"
-
-    def logs(self) -> str:
-        return self.log.read_text(errors="replace")
-
-
 @pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
-    port = free_port()
-    log = tmp_path_factory.mktemp("e2e") / "server.log"
-    env = {**os.environ, "REGIONMAP_MAX_BODY_BYTES": str(MAX_BODY), "REGIONMAP_WORKERS": "2",
-           "REGIONMAP_DATABASE_URL": f"sqlite:///{log.parent / 'maps.db'}"}
-    with log.open("wb") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "service.cli", "serve", "--port", str(port),
-                                 "--log-level", "warning"], stdout=out, stderr=subprocess.STDOUT, env=env)
-    srv = Server(port, proc, log)
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServerProcess]:
+    d = tmp_path_factory.mktemp("e2e")
+    srv = ServerProcess(f"sqlite:///{d / 'maps.db'}", d / "server.log",
+                        REGIONMAP_MAX_BODY_BYTES=str(MAX_BODY), REGIONMAP_WORKERS="2")
     try:
-        deadline = time.monotonic() + 60
-        while True:
-            assert proc.poll() is None, f"server exited early:\n{srv.logs()}"
-            try:
-                if httpx.get(f"{srv.url}/readyz", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            assert time.monotonic() < deadline, f"server not ready in 60 s:\n{srv.logs()}"
-            time.sleep(0.1)
-        yield srv
+        yield srv.start()
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait(10)
+        srv.stop()  # the server, its workers and their resource tracker
 
 
 def post_sample(url: str, name: str, query: str = "", **kw: Any) -> httpx.Response:
@@ -81,7 +50,7 @@ def post_sample(url: str, name: str, query: str = "", **kw: Any) -> httpx.Respon
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_each_sample_map_gives_regions(server: Server, name: str) -> None:
+def test_each_sample_map_gives_regions(server: ServerProcess, name: str) -> None:
     r = post_sample(server.url, name)
     assert r.status_code == 200, r.text
     assert r.headers["content-type"] == "application/geo+json"
@@ -101,7 +70,7 @@ def test_each_sample_map_gives_regions(server: Server, name: str) -> None:
         assert len(found) >= 2, "two separate free areas cannot be one region"
 
 
-def test_methods_over_http(server: Server) -> None:
+def test_methods_over_http(server: ServerProcess) -> None:
     body = httpx.get(f"{server.url}/v1/methods", timeout=10).json()
     assert body["limits"]["max_body_bytes"] == MAX_BODY
     assert httpx.get(f"{server.url}/docs", timeout=10).status_code == 200
@@ -113,7 +82,7 @@ def _office_tiled(n: int) -> bytes:
     return f"P5\n{1000 * n} {1000 * n}\n255\n".encode() + np.tile(tile, (n, n)).tobytes()
 
 
-def test_health_answers_while_a_large_map_is_segmented(server: Server) -> None:
+def test_health_answers_while_a_large_map_is_segmented(server: ServerProcess) -> None:
     big = _office_tiled(5)  # 5000 x 5000 cells, seconds of work
     result: dict[str, Any] = {}
 
@@ -158,7 +127,7 @@ def _length(answer: bytes) -> int:
     return 0
 
 
-def test_body_over_the_limit_is_refused_while_streaming(server: Server) -> None:
+def test_body_over_the_limit_is_refused_while_streaming(server: ServerProcess) -> None:
     with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
         s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: x\r\nContent-Type: image/x-portable-graymap\r\n"
                   b"Transfer-Encoding: chunked\r\n\r\n")
@@ -186,7 +155,7 @@ def test_body_over_the_limit_is_refused_while_streaming(server: Server) -> None:
         assert b"body_too_large" in body
 
 
-def test_too_long_content_length_is_refused_before_the_body(server: Server) -> None:
+def test_too_long_content_length_is_refused_before_the_body(server: ServerProcess) -> None:
     with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
         s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\n"
                   b"Content-Length: %d\r\n\r\n" % (MAX_BODY + 1))
@@ -219,3 +188,20 @@ def test_stops_cleanly_on_sigterm(tmp_path: Path) -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait(10)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process tree from Linux /proc")
+def test_workers_exit_when_the_server_is_killed(tmp_path: Path) -> None:
+    srv = ServerProcess(f"sqlite:///{tmp_path / 'm.db'}", tmp_path / "server.log", REGIONMAP_WORKERS="2")
+    try:
+        srv.start()
+        assert srv.proc is not None
+        below = descendants(srv.proc.pid)
+        assert len(below) >= 3, below  # two workers and multiprocessing's resource tracker
+        srv.kill_server()  # SIGKILL: no shutdown code runs in the server
+        deadline = time.monotonic() + 15
+        while alive(below) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive(below), f"still running after the server was killed: {sorted(alive(below))}"
+    finally:
+        srv.stop()

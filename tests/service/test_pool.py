@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
+import signal
+import subprocess
+import sys
 import time
 from collections.abc import Awaitable, Callable
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -129,3 +134,50 @@ def test_a_gone_client_frees_its_worker_at_once() -> None:
     first, second, waited = with_pool(1, body)
     assert first != second, "the abandoned worker must be replaced"
     assert waited < 5
+
+
+_ORPHAN_SCRIPT = """
+import multiprocessing, os, sys, time
+from service.pool import _init_worker
+
+def child(parent_pid):
+    _init_worker(parent_pid, 0, death_signal=False)  # the watchdog alone
+    time.sleep(120)
+
+if __name__ == "__main__":
+    p = multiprocessing.get_context("spawn").Process(target=child, args=(os.getpid(),))
+    p.start()
+    print(p.pid, flush=True)
+    time.sleep(120)
+"""
+
+
+def test_the_watchdog_ends_a_worker_whose_parent_was_killed(tmp_path: Path) -> None:
+    script = tmp_path / "orphan.py"
+    script.write_text(_ORPHAN_SCRIPT)
+    root = Path(__file__).resolve().parents[1]
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, cwd=root,
+                              env={**os.environ, "PYTHONPATH": str(root)}, start_new_session=True)
+    try:
+        assert parent.stdout is not None
+        child = int(parent.stdout.readline())
+        os.kill(child, 0)  # it runs
+        parent.kill()
+        parent.wait(10)
+        deadline = time.monotonic() + 15
+        while _running(child) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _running(child), f"worker {child} outlived its parent"
+    finally:
+        with contextlib.suppress(ProcessLookupError):  # whatever of the group a failure left
+            os.killpg(parent.pid, signal.SIGKILL)
+        parent.wait(10)
+        parent.stdout.close()
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
