@@ -211,6 +211,20 @@ def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120
         return f"could not store the sample map ({err}); post it with the curl command above"
 
 
+def _prepare_database(settings: Settings) -> None:
+    """Create an empty database, or refuse to start on one whose schema is not this code's."""
+    from . import schema
+    from .store import DEFAULT_DATABASE_URL, make_engine
+
+    engine = make_engine(settings.database_url or DEFAULT_DATABASE_URL)
+    try:
+        schema.prepare(engine)
+    except OSError as err:
+        raise CliError(f"cannot open the database: {err}") from err
+    finally:
+        engine.dispose()
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     import dataclasses
 
@@ -224,6 +238,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, **overrides)
     except SettingsError as err:
         raise CliError(str(err)) from err
+    _prepare_database(settings)
     if args.sample:
         import threading
 
@@ -310,6 +325,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="uvicorn log level (default info)")
     srv.set_defaults(run=cmd_serve)
 
+    from .db_cli import register as register_db_commands
+
+    register_db_commands(sub)
     _add_tool_commands(sub)
     return parser
 

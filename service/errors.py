@@ -31,6 +31,7 @@ from segmentation.errors import (
     UnknownMethodError,
 )
 
+from .schema import SchemaError
 from .schemas import ErrorPublic
 from .store import MapNotStoredError, RegionNotStoredError, VersionMismatchError
 
@@ -117,6 +118,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),
     (VersionMismatchError, 412, "version_mismatch", "If-Match names an older version: fetch it again"),
     (RequestValidationError, 422, "request_validation", "a request field of the wrong type or range"),
+    (SchemaError, 503, "schema_mismatch", "the database schema is older or newer: run regionmap db upgrade"),
     (ClientDisconnect, 400, "client_disconnected", "the client left"),  # nobody reads it; not a logged 500
     (RegionMapError, 422, "regionmap_error", "any other error in the request"),
 )

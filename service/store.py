@@ -38,6 +38,7 @@ from typing import Any, Literal, get_args
 import numpy as np
 from sqlalchemy import (
     JSON,
+    BigInteger,
     DateTime,
     Float,
     ForeignKey,
@@ -59,6 +60,8 @@ from sqlalchemy.pool import StaticPool
 from segmentation import Leaves, OccupancyGrid, RegionMapError, Segmentation, Tree
 from segmentation.carryover import Region
 
+from . import schema
+
 __all__ = [
     "DEFAULT_DATABASE_URL",
     "CATEGORIES",
@@ -71,6 +74,7 @@ __all__ = [
     "RegionInfo",
     "Labelling",
     "Store",
+    "metadata",
     "encode_segmentation",
     "decode_segmentation",
 ]
@@ -123,6 +127,12 @@ class _Base(DeclarativeBase):
     pass
 
 
+metadata = _Base.metadata  # the schema at the head migration (service/migrations)
+# ids and counters are 64-bit; SQLite's INTEGER already is, and an ``INTEGER PRIMARY KEY``
+# (spelt exactly so) is its rowid, which AUTOINCREMENT needs
+_Id = BigInteger().with_variant(Integer(), "sqlite")
+
+
 def _now() -> datetime:
     return datetime.now(UTC)
 
@@ -136,14 +146,14 @@ class _Map(_Base):
     __tablename__ = "maps"
     __table_args__ = {"sqlite_autoincrement": True}  # ids are never reused (caches key on them)
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    id: Mapped[int] = mapped_column(_Id, primary_key=True, autoincrement=True)
     name: Mapped[str] = mapped_column(String(200))
     robot_id: Mapped[str | None] = mapped_column(String(200), index=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
-    version: Mapped[int] = mapped_column(Integer)
-    revision: Mapped[int] = mapped_column(Integer)
-    next_region_id: Mapped[int] = mapped_column(Integer)
+    version: Mapped[int] = mapped_column(_Id)
+    revision: Mapped[int] = mapped_column(_Id)
+    next_region_id: Mapped[int] = mapped_column(_Id)
     width: Mapped[int] = mapped_column(Integer)
     height: Mapped[int] = mapped_column(Integer)
     resolution: Mapped[float] = mapped_column(Float)
@@ -158,9 +168,9 @@ class _Segmentation(_Base):
     __tablename__ = "segmentations"
     __table_args__ = (UniqueConstraint("map_id", "revision"), {"sqlite_autoincrement": True})
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
-    map_id: Mapped[int] = mapped_column(ForeignKey("maps.id", ondelete="CASCADE"), index=True)
-    revision: Mapped[int] = mapped_column(Integer)
+    id: Mapped[int] = mapped_column(_Id, primary_key=True, autoincrement=True)
+    map_id: Mapped[int] = mapped_column(_Id, ForeignKey("maps.id", ondelete="CASCADE"), index=True)
+    revision: Mapped[int] = mapped_column(_Id)
     reason: Mapped[str] = mapped_column(String(20))
     method: Mapped[str] = mapped_column(String(40))
     params: Mapped[dict[str, Any]] = mapped_column(JSON)
@@ -176,11 +186,11 @@ class _Region(_Base):
         UniqueConstraint("segmentation_id", "label"),
     )
 
-    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    id: Mapped[int] = mapped_column(_Id, primary_key=True, autoincrement=True)
     segmentation_id: Mapped[int] = mapped_column(
-        ForeignKey("segmentations.id", ondelete="CASCADE"), index=True
+        _Id, ForeignKey("segmentations.id", ondelete="CASCADE"), index=True
     )
-    region_id: Mapped[int] = mapped_column(Integer)
+    region_id: Mapped[int] = mapped_column(_Id)
     label: Mapped[int] = mapped_column(Integer)
     name: Mapped[str | None] = mapped_column(String(200))
     category: Mapped[str | None] = mapped_column(String(40))
@@ -370,14 +380,20 @@ class Store:
     ----------
     url : str
         SQLAlchemy URL (``sqlite:///path.db``, ``postgresql+psycopg://user@host/db``).
-        The tables are created when missing.
+        An empty database gets the tables; any other must be at the schema revision
+        of this code (:func:`service.schema.prepare`: else
+        :class:`~service.schema.SchemaOutdatedError`, nothing changed).
     """
 
     def __init__(self, url: str = DEFAULT_DATABASE_URL) -> None:
         self.url = url
         self.engine = make_engine(url)
         self._writer = self.engine.execution_options(write=True)
-        _Base.metadata.create_all(self.engine)
+        try:
+            schema.prepare(self.engine)
+        except BaseException:
+            self.engine.dispose()
+            raise
         self._cache: OrderedDict[int, Segmentation] = OrderedDict()
         self._lock = threading.Lock()
 

@@ -8,14 +8,13 @@ when the server died (written but not yet answered).
 
 from __future__ import annotations
 
-import os
 import threading
 import time
 from pathlib import Path
 
 import httpx
 import pytest
-import sqlalchemy
+from _db import empty_database, postgres_url
 from _server import ROOT, ServerProcess
 
 pytestmark = pytest.mark.e2e
@@ -63,17 +62,7 @@ class Writer(threading.Thread):
 def _database(kind: str, tmp_path: Path) -> str:
     if kind == "sqlite":
         return f"sqlite:///{tmp_path / 'durable.db'}"
-    url = os.environ.get("REGIONMAP_TEST_POSTGRES_URL")
-    if not url:
-        if os.environ.get("CI"):
-            pytest.fail("REGIONMAP_TEST_POSTGRES_URL is not set under CI")
-        pytest.skip('REGIONMAP_TEST_POSTGRES_URL is not set (run: eval "$(bash .ci/extras.sh)")')
-    from service.store import _Base
-
-    engine = sqlalchemy.create_engine(url)
-    _Base.metadata.drop_all(engine)
-    engine.dispose()
-    return url
+    return empty_database(postgres_url())
 
 
 @pytest.mark.parametrize("kind", ["sqlite", "postgresql"])

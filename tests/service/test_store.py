@@ -6,14 +6,13 @@ and sets it); without it those cases skip, except under CI, where a missing serv
 
 from __future__ import annotations
 
-import os
 import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
-import sqlalchemy
+from _db import empty_database, postgres_url
 
 from segmentation import OccupancyGrid, Segmentation, load_map, segment
 from segmentation.carryover import Region
@@ -23,23 +22,11 @@ from service.store import (
     RegionNotStoredError,
     Store,
     VersionMismatchError,
-    _Base,
     decode_segmentation,
     encode_segmentation,
 )
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
-PG_URL = os.environ.get("REGIONMAP_TEST_POSTGRES_URL")
-
-
-def _postgres_url() -> str:
-    if PG_URL:
-        return PG_URL
-    if os.environ.get("CI"):
-        pytest.fail(
-            "REGIONMAP_TEST_POSTGRES_URL is not set under CI: .ci/extras.sh should have started PostgreSQL"
-        )
-    pytest.skip('REGIONMAP_TEST_POSTGRES_URL is not set (run: eval "$(bash .ci/extras.sh)")')
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
@@ -47,10 +34,7 @@ def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
     if request.param == "sqlite":
         url = f"sqlite:///{tmp_path / 'store.db'}"
     else:
-        url = _postgres_url()
-        engine = sqlalchemy.create_engine(url)
-        _Base.metadata.drop_all(engine)  # a clean schema per test
-        engine.dispose()
+        url = empty_database(postgres_url())  # a clean schema per test
     s = Store(url)
     yield s
     s.close()

@@ -1,0 +1,32 @@
+"""Databases for the tests (not a test module): the PostgreSQL URL CI hands the suite, and a clean slate."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+import sqlalchemy
+
+
+def postgres_url() -> str:
+    """``REGIONMAP_TEST_POSTGRES_URL``; skips without it, except under CI, where that is a failure."""
+    url = os.environ.get("REGIONMAP_TEST_POSTGRES_URL")
+    if url:
+        return url
+    if os.environ.get("CI"):
+        pytest.fail(
+            "REGIONMAP_TEST_POSTGRES_URL is not set under CI: .ci/extras.sh should have started PostgreSQL"
+        )
+    pytest.skip('REGIONMAP_TEST_POSTGRES_URL is not set (run: eval "$(bash .ci/extras.sh)")')
+
+
+def empty_database(url: str) -> str:
+    """Drop every table of the database at ``url`` (ours and Alembic's version table); the URL."""
+    engine = sqlalchemy.create_engine(url)
+    try:
+        tables = sqlalchemy.MetaData()
+        tables.reflect(engine)
+        tables.drop_all(engine)
+    finally:
+        engine.dispose()
+    return url
