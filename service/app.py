@@ -11,6 +11,7 @@ from .api import install_routes
 from .api.deps import AppState, LazyStore
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware
+from .observe import ObserveMiddleware
 from .pool import WorkerPool
 from .settings import Settings
 from .store import DEFAULT_DATABASE_URL
@@ -58,6 +59,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.regionmap = state
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes,
                        timeout_s=settings.body_timeout_s)
+    # added last, so it is the outermost: it sees (and counts) the body limit's early answers too
+    app.add_middleware(ObserveMiddleware, metrics=state.metrics, access_log=settings.log_format == "json")
     install_error_handlers(app)
     install_routes(app)
     return app

@@ -231,6 +231,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from .app import create_app
+    from .logs import log_config
 
     try:
         settings = Settings.from_env()
@@ -250,7 +251,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
             print(f"regionmap: {line}", file=sys.stderr, flush=True)
 
         threading.Thread(target=announce, name="store-sample", daemon=True).start()
-    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level)
+    logging: dict[str, Any] = {}
+    config = log_config(settings.log_format, args.log_level)
+    if config is not None:  # JSON lines: our access log replaces uvicorn's
+        logging = {"log_config": config, "access_log": False}
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level,
+                **logging)
     return 0
 
 

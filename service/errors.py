@@ -18,6 +18,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import InterfaceError, OperationalError, SQLAlchemyError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.requests import ClientDisconnect
 
@@ -119,6 +120,9 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (VersionMismatchError, 412, "version_mismatch", "If-Match names an older version: fetch it again"),
     (RequestValidationError, 422, "request_validation", "a request field of the wrong type or range"),
     (SchemaError, 503, "schema_mismatch", "the database schema is older or newer: run regionmap db upgrade"),
+    # lost connection, failover, too many clients, SQLite's lock wait: a retry may succeed
+    (OperationalError, 503, "database_unavailable", "the database did not answer; retry shortly"),
+    (InterfaceError, 503, "database_unavailable", "the database did not answer; retry shortly"),
     (ClientDisconnect, 400, "client_disconnected", "the client left"),  # nobody reads it; not a logged 500
     (RegionMapError, 422, "regionmap_error", "any other error in the request"),
 )
@@ -172,6 +176,8 @@ def _detail(exc: BaseException) -> str:
             where = ".".join(str(p) for p in e.get("loc", ()))
             parts.append(f"{where}: {e.get('msg', 'invalid')}")
         return "; ".join(parts) or "invalid request"
+    if isinstance(exc, SQLAlchemyError):  # its text has the SQL and its parameters: for the log only
+        return "the database could not answer; retry shortly"
     if _bad_body(exc):
         return ("the request body is not valid JSON; send a JSON object with the fields the route "
                 "documents (/docs)")
@@ -196,7 +202,10 @@ def error_response(exc: BaseException) -> JSONResponse:
 
 async def _handle(request: Request, exc: Exception) -> JSONResponse:
     response = error_response(exc)
-    if response.status_code >= 500 and response.status_code != 503:
+    if isinstance(exc, SQLAlchemyError):
+        request.app.state.regionmap.metrics.database_errors.labels(error=type(exc).__name__).inc()
+        log.error("%s %s: database error", request.method, request.url.path, exc_info=exc)
+    elif response.status_code >= 500 and response.status_code != 503:
         log.error("%s %s failed", request.method, request.url.path, exc_info=exc)
     return response
 
@@ -208,6 +217,7 @@ def install_error_handlers(app: FastAPI) -> None:
         RequestValidationError: _handle,
         StarletteHTTPException: _handle,
         ClientDisconnect: _handle,  # handled here, not by the catch-all that re-raises to the server's log
+        SQLAlchemyError: _handle,
         Exception: _handle,
     }
     for cls, handler in handlers.items():

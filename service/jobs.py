@@ -8,8 +8,10 @@ sent, not as a decoded grid: bytes are smaller to pass to a worker, and decoding
 
 from __future__ import annotations
 
+import dataclasses
 import json
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import polygons
@@ -22,6 +24,7 @@ from .params import Options
 __all__ = [
     "MapSource",
     "Job",
+    "Answer",
     "load_grid",
     "segment_grid",
     "GridJob",
@@ -53,6 +56,14 @@ class Job:
     options: Options
     max_pixels: int
     max_leaves: int | None = None
+
+
+@dataclass(frozen=True)
+class Answer:
+    """A job's answer, ready to send, and the seconds each stage took (for the service's metrics)."""
+
+    body: bytes
+    timings: dict[str, float] = field(default_factory=dict)
 
 
 def load_grid(source: MapSource, *, max_pixels: int) -> OccupancyGrid:
@@ -87,9 +98,12 @@ def segment_stored_grid(job: GridJob) -> Segmentation:
 
 
 def run_segmentation(job: Job) -> Segmentation:
-    """Load the job's map and segment it."""
+    """Load the job's map and segment it; ``timings`` has the segmentation's stages and ``load``."""
+    t0 = time.perf_counter()
     grid = load_grid(job.source, max_pixels=job.max_pixels)
-    return segment_grid(grid, job.options, max_leaves=job.max_leaves)
+    load_s = time.perf_counter() - t0
+    seg = segment_grid(grid, job.options, max_leaves=job.max_leaves)
+    return dataclasses.replace(seg, timings={"load": load_s, **seg.timings})
 
 
 def feature_collection(seg: Segmentation, options: Options) -> dict[str, Any]:
@@ -109,15 +123,20 @@ def render(seg: Segmentation) -> bytes:
     return bytes(polygons.render_png(seg))
 
 
-def geojson_bytes(job: Job) -> bytes:
-    """The job's regions as GeoJSON text (UTF-8), ready to send."""
+def geojson_bytes(job: Job) -> Answer:
+    """The job's regions as GeoJSON text (UTF-8), with the stage timings and ``geojson``."""
     seg = run_segmentation(job)
-    return dump_geojson(feature_collection(seg, job.options))
+    t0 = time.perf_counter()
+    body = dump_geojson(feature_collection(seg, job.options))
+    return Answer(body, {**seg.timings, "geojson": time.perf_counter() - t0})
 
 
-def png_bytes(job: Job) -> bytes:
-    """The job's regions drawn over the map, as PNG bytes."""
-    return render(run_segmentation(job))
+def png_bytes(job: Job) -> Answer:
+    """The job's regions drawn over the map as PNG bytes, with the stage timings and ``png``."""
+    seg = run_segmentation(job)
+    t0 = time.perf_counter()
+    body = render(seg)
+    return Answer(body, {**seg.timings, "png": time.perf_counter() - t0})
 
 
 def warm_up() -> bool:

@@ -116,6 +116,8 @@ class WorkerPool:
         for slot in self._slots:
             self._free.put_nowait(slot)
         self._busy: set[int] = set()
+        self._waiting = 0
+        self.replaced = 0  # workers killed and replaced (timed out, died, or their client left)
         self._closed = False
 
     @property
@@ -127,6 +129,11 @@ class WorkerPool:
     def busy(self) -> int:
         """Workers handling a request now."""
         return len(self._busy)
+
+    @property
+    def waiting(self) -> int:
+        """Requests waiting for a free worker now."""
+        return self._waiting
 
     async def run(
         self, fn: Callable[..., T], *args: Any, timeout_s: float,
@@ -151,12 +158,15 @@ class WorkerPool:
         """
         loop = asyncio.get_running_loop()
         deadline = loop.time() + timeout_s
+        self._waiting += 1
         try:
             slot = await asyncio.wait_for(self._free.get(), timeout_s)
         except TimeoutError as err:
             raise ComputeTimeoutError(
                 f"all {self.size} workers stayed busy for the time limit of {timeout_s:g} s; retry later"
             ) from err
+        finally:
+            self._waiting -= 1
         future: Future[T] | None = None
         finished = False
         self._busy.add(slot.index)
@@ -215,6 +225,7 @@ class WorkerPool:
         if not healthy:
             log.warning("replacing worker %d (timed out, died, or its client left)", slot.index)
             slot.kill()
+            self.replaced += 1
             slot = _Slot(slot.index, self._context, self._memory_bytes)
             self._slots[slot.index] = slot
         self._free.put_nowait(slot)

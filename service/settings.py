@@ -13,6 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
+from .logs import LOG_FORMATS
+
 __all__ = ["PREFIX", "Settings", "SettingsError"]
 
 PREFIX = "REGIONMAP_"
@@ -50,6 +52,9 @@ class Settings:
         SQLAlchemy URL, reserved for stored results; validated, not used yet.
     api_token : str or None
         When set, /v1 routes need ``Authorization: Bearer <token>``.
+    log_format : str
+        ``text`` (uvicorn's lines) or ``json`` (one JSON object per line, access log and
+        errors, each with the request id of ``X-Request-ID``).
     """
 
     host: str = "127.0.0.1"
@@ -63,6 +68,7 @@ class Settings:
     worker_memory_mb: int = 8192
     database_url: str | None = None
     api_token: str | None = field(default=None, repr=False)
+    log_format: str = "text"
 
     def __post_init__(self) -> None:
         _check_int("port", self.port, 1, 65535)
@@ -78,6 +84,10 @@ class Settings:
             raise SettingsError(f"{PREFIX}HOST must be a host name or address, got {self.host!r}")
         if self.database_url is not None:
             _check_database_url(self.database_url)
+        if self.log_format not in LOG_FORMATS:
+            raise SettingsError(
+                f"{PREFIX}LOG_FORMAT must be one of {list(LOG_FORMATS)}, got {self.log_format!r}"
+            )
         if self.api_token is not None and len(self.api_token) < 16:
             raise SettingsError(f"{PREFIX}API_TOKEN must be at least 16 characters long (or unset)")
 

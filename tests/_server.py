@@ -25,7 +25,8 @@ def free_port() -> int:
 class ServerProcess:
     """``regionmap serve`` on a free loopback port with its own database; :meth:`start` waits for /readyz."""
 
-    def __init__(self, database_url: str, log: Path, *, port: int | None = None, **env: str) -> None:
+    def __init__(self, database_url: str, log: Path, *, port: int | None = None, log_level: str = "warning",
+                 **env: str) -> None:
         self.database_url = database_url
         self.log = log
         self.port = port or free_port()
@@ -37,6 +38,7 @@ class ServerProcess:
             "PYTHONPATH": str(ROOT),
             **env,
         }
+        self.log_level = log_level
         self.proc: subprocess.Popen[bytes] | None = None
 
     def start(self, timeout_s: float = 60.0) -> ServerProcess:
@@ -50,7 +52,7 @@ class ServerProcess:
                     "--port",
                     str(self.port),
                     "--log-level",
-                    "warning",
+                    self.log_level,
                 ],
                 stdout=out,
                 stderr=subprocess.STDOUT,

@@ -36,9 +36,10 @@ async def segment_map(request: Request, state: StateDep, pool: PoolDep) -> Respo
     """Segment an occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a
     nav_msgs/OccupancyGrid as JSON) into regions, answered as a GeoJSON FeatureCollection."""
     job = await read_job(request, state.settings)
-    body = await pool.run(jobs.geojson_bytes, job, timeout_s=state.settings.request_timeout_s,
-                          gone=request.is_disconnected)
-    return Response(body, media_type="application/geo+json")
+    answer = await pool.run(jobs.geojson_bytes, job, timeout_s=state.settings.request_timeout_s,
+                            gone=request.is_disconnected)
+    state.metrics.observe_stages(answer.timings)
+    return Response(answer.body, media_type="application/geo+json")
 
 
 @router.post(
@@ -53,9 +54,10 @@ async def segment_map(request: Request, state: StateDep, pool: PoolDep) -> Respo
 async def render_map(request: Request, state: StateDep, pool: PoolDep) -> Response:
     """Same input and parameters as /v1/segment; answers a PNG picture of the regions."""
     job = await read_job(request, state.settings)
-    body = await pool.run(jobs.png_bytes, job, timeout_s=state.settings.request_timeout_s,
-                          gone=request.is_disconnected)
-    return Response(body, media_type="image/png")
+    answer = await pool.run(jobs.png_bytes, job, timeout_s=state.settings.request_timeout_s,
+                            gone=request.is_disconnected)
+    state.metrics.observe_stages(answer.timings)
+    return Response(answer.body, media_type="image/png")
 
 
 @router.get("/methods", summary="Methods, parameters and limits", response_model=MethodsPublic,

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import hmac
 import threading
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Annotated, Any
 
 from fastapi import Depends, Request
 from fastapi import Path as FastApiPath
 
 from ..errors import ComputeTimeoutError, ForbiddenError, UnauthorizedError
+from ..metrics import Metrics
 from ..pool import WorkerPool
 from ..settings import Settings
 from ..store import Store
@@ -56,6 +57,10 @@ class AppState:
     settings: Settings
     store: LazyStore
     pool: WorkerPool | None = None
+    metrics: Metrics = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.metrics = Metrics(lambda: self.pool)
 
 
 def get_state(request: Request) -> AppState:

@@ -1,10 +1,11 @@
-"""Liveness and readiness: GET /healthz and GET /readyz."""
+"""Liveness, readiness and metrics: GET /healthz, GET /readyz and GET /metrics."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 
+from ..metrics import CONTENT_TYPE as METRICS_CONTENT_TYPE
 from ..schemas import HealthPublic, ReadyPublic
 from .deps import StateDep
 
@@ -28,3 +29,12 @@ def readyz(state: StateDep) -> JSONResponse:
     body = {"status": "ready" if ready else "starting", "workers": pool.size if pool else 0,
             "busy": pool.busy if pool else 0}
     return JSONResponse(body, status_code=200 if ready else 503)
+
+
+@router.get("/metrics", summary="Prometheus metrics", response_class=Response,
+            responses={200: {"content": {METRICS_CONTENT_TYPE: {}},
+                             "description": "the Prometheus text format (service/metrics.py)"}})
+def metrics(state: StateDep) -> Response:
+    """Requests by route and status, latencies, segmentation stage times, worker pool, rejections,
+    database errors, and the server process's CPU and memory."""
+    return Response(state.metrics.exposition(), media_type=METRICS_CONTENT_TYPE)

@@ -86,6 +86,7 @@ async def create_map(request: Request, state: StateDep, pool: PoolDep, store: St
     robot_id = _text_field(fields.get("robot_id"), "robot_id", required=False)
     job = await read_job(rest, state.settings)
     seg = await pool.run(run_segmentation, job, timeout_s=state.settings.request_timeout_s)
+    state.metrics.observe_stages(seg.timings)
     assert name is not None
     info = await run_in_threadpool(
         store.create_map,

@@ -147,6 +147,7 @@ async def resegment_map(
     else:
         job = GridJob(old.grid, method, params, state.settings.max_leaves)
         new = await pool.run(segment_stored_grid, job, timeout_s=state.settings.request_timeout_s)
+        state.metrics.observe_stages(new.timings)
     return await run_in_threadpool(
         apply_edit, store, lab, new, reason="resegment", expected=expected, dry_run=body.dry_run,
         options=options,

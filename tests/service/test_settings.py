@@ -27,6 +27,7 @@ def test_defaults() -> None:
         ({"REGIONMAP_WORKERS": "4"}, "workers", 4),
         ({"REGIONMAP_DATABASE_URL": "sqlite:///x.db"}, "database_url", "sqlite:///x.db"),
         ({"REGIONMAP_API_TOKEN": "0123456789abcdef"}, "api_token", "0123456789abcdef"),
+        ({"REGIONMAP_LOG_FORMAT": "json"}, "log_format", "json"),
         ({"REGIONMAP_PORT": ""}, "port", 8000),  # empty counts as unset
         ({"OTHER_PORT": "1"}, "port", 8000),  # other prefixes are not ours
         ({"REGIONMAP_TEST_POSTGRES_URL": "postgresql://x"}, "port", 8000),  # the test suite's, not ours
@@ -50,6 +51,7 @@ def test_each_variable(env: dict[str, str], field: str, value: object) -> None:
         ({"REGIONMAP_HOST": "  "}, "REGIONMAP_HOST"),
         ({"REGIONMAP_DATABASE_URL": "not a url"}, "REGIONMAP_DATABASE_URL"),
         ({"REGIONMAP_API_TOKEN": "short"}, "REGIONMAP_API_TOKEN must be at least 16"),
+        ({"REGIONMAP_LOG_FORMAT": "xml"}, r"REGIONMAP_LOG_FORMAT must be one of \['text', 'json'\], got 'xml'"),
         ({"REGIONMAP_MAX_PIXEL": "5"}, r"unknown setting\(s\) \['REGIONMAP_MAX_PIXEL'\]"),  # a typo
     ],
 )
