@@ -16,12 +16,13 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin regionmap \
     && chown regionmap:regionmap /data
 
 WORKDIR /src
-# only what the service needs: the three packages without service/tools, and the metadata (.dockerignore)
+# only what the service needs: the three packages without service/tools, and the metadata (.dockerignore);
+# psycopg for PostgreSQL (REGIONMAP_DATABASE_URL=postgresql+psycopg://...)
 COPY pyproject.toml README.md ./
 COPY segmentation ./segmentation
 COPY polygons ./polygons
 COPY service ./service
-RUN python -m pip install . \
+RUN python -m pip install ".[postgres]" \
     && rm -rf /src/build /src/*.egg-info
 
 USER regionmap

@@ -1,4 +1,4 @@
-"""JSON-lines logs (service/logs.py) from a real ``regionmap serve``: access and error lines with request ids."""
+"""JSON-lines logs (service/logs.py) from a real ``regionmap serve``: access and error lines, request ids."""
 
 from __future__ import annotations
 
@@ -46,7 +46,8 @@ def test_access_and_error_lines_are_json_with_the_request_id(tmp_path: Path) -> 
         assert ok.status_code == 404 and ok.headers["x-request-id"] == "lookup-7"
         files = {"yaml": ("office_1000.yaml", (SAMPLES / "office_1000.yaml").read_bytes()),
                  "image": ("office_1000.pgm", (SAMPLES / "office_1000.pgm").read_bytes())}
-        slow = httpx.post(f"{srv.url}/v1/segment", files=files, headers={"X-Request-ID": "slow-1"}, timeout=60)
+        slow = httpx.post(f"{srv.url}/v1/segment", files=files, headers={"X-Request-ID": "slow-1"},
+                          timeout=60)
         assert slow.status_code == 503 and slow.headers["x-request-id"] == "slow-1"
     finally:
         srv.stop()

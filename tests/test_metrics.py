@@ -61,7 +61,8 @@ def test_counters_move_with_requests(client: TestClient) -> None:
     map_id = stored.json()["id"]
     assert client.get(f"/v1/maps/{map_id}").status_code == 200
     assert client.get("/v1/maps/999999").status_code == 404
-    too_big = client.post("/v1/segment", content=b"\0" * (MAX_BODY + 1), headers={"Content-Type": "image/png"})
+    too_big = client.post("/v1/segment", content=b"\0" * (MAX_BODY + 1),
+                          headers={"Content-Type": "image/png"})
     assert too_big.status_code == 413
     assert client.get("/static/nothing-here.js").status_code == 404
     after = scrape(client)
@@ -75,7 +76,8 @@ def test_counters_move_with_requests(client: TestClient) -> None:
     assert moved(requests, method="GET", route="/v1/maps/{map_id}", status="200") == 1
     assert moved(requests, method="GET", route="/v1/maps/{map_id}", status="404") == 1
     assert moved(requests, method="GET", route="other", status="404") == 1  # no series per unknown path
-    assert moved("regionmap_http_request_duration_seconds_count", method="GET", route="/v1/maps/{map_id}") == 2
+    timed = "regionmap_http_request_duration_seconds_count"
+    assert moved(timed, method="GET", route="/v1/maps/{map_id}") == 2
     assert moved("regionmap_rejected_requests_total", status="413", type="body_too_large") == 1
     # the stages timed in the worker come back with the answer: two segmentations, one GeoJSON
     for stage in ("load", "quadtree", "graph", "tree", "cut", "raster"):
@@ -106,7 +108,8 @@ def test_a_database_error_is_counted_and_answers_503(tmp_path: Path) -> None:
                             "detail": "the database could not answer; retry shortly"}
         samples = scrape(c)
         assert value(samples, "regionmap_database_errors_total", error="OperationalError") == 1
-        assert value(samples, "regionmap_rejected_requests_total", status="503", type="database_unavailable") == 1
+        rejected = "regionmap_rejected_requests_total"
+        assert value(samples, rejected, status="503", type="database_unavailable") == 1
         c.app.state.regionmap.store.close()
 
 

@@ -51,7 +51,7 @@ def test_each_variable(env: dict[str, str], field: str, value: object) -> None:
         ({"REGIONMAP_HOST": "  "}, "REGIONMAP_HOST"),
         ({"REGIONMAP_DATABASE_URL": "not a url"}, "REGIONMAP_DATABASE_URL"),
         ({"REGIONMAP_API_TOKEN": "short"}, "REGIONMAP_API_TOKEN must be at least 16"),
-        ({"REGIONMAP_LOG_FORMAT": "xml"}, r"REGIONMAP_LOG_FORMAT must be one of \['text', 'json'\], got 'xml'"),
+        ({"REGIONMAP_LOG_FORMAT": "xml"}, r"LOG_FORMAT must be one of \['text', 'json'\], got 'xml'"),
         ({"REGIONMAP_MAX_PIXEL": "5"}, r"unknown setting\(s\) \['REGIONMAP_MAX_PIXEL'\]"),  # a typo
     ],
 )
