@@ -42,6 +42,11 @@ class ServerProcess:
         self.proc: subprocess.Popen[bytes] | None = None
 
     def start(self, timeout_s: float = 60.0) -> ServerProcess:
+        """:meth:`launch`, then :meth:`wait_ready`."""
+        return self.launch().wait_ready(timeout_s)
+
+    def launch(self) -> ServerProcess:
+        """Start the process and return at once (several servers may then start together)."""
         with self.log.open("ab") as out:
             self.proc = subprocess.Popen(
                 [
@@ -61,6 +66,11 @@ class ServerProcess:
                 # its own process group, so that stop() can sweep up whatever a failed test leaves
                 start_new_session=True,
             )
+        return self
+
+    def wait_ready(self, timeout_s: float = 60.0) -> ServerProcess:
+        """Wait until /readyz answers 200; RuntimeError with the log if the server exits or is late."""
+        assert self.proc is not None, "launch() first"
         deadline = time.monotonic() + timeout_s
         while True:
             if self.proc.poll() is not None:

@@ -7,38 +7,19 @@ the count change; merge and split. Screenshots go to ``test-output/``.
 
 from __future__ import annotations
 
-import os
-import shutil
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
+from _browser import TIMEOUT_MS, chromium, click_region, idle
 from _server import ROOT, ServerProcess
 
 pytestmark = pytest.mark.browser
 
 SAMPLES = ROOT / "sample_maps"
 OUT = ROOT / "test-output"
-CHROMIUM = os.environ.get("REGIONMAP_TEST_CHROMIUM", "/usr/bin/chromium")
-# no sandbox as root; and nothing that phones home: the machine has no internet
-ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--disable-quic",
-]
-TIMEOUT_MS = 30_000
-
-
-def _unavailable(why: str) -> None:
-    if os.environ.get("CI"):
-        pytest.fail(f"browser tests cannot run under CI: {why} (.ci/extras.sh installs them)")
-    pytest.skip(why)
 
 
 @pytest.fixture(scope="module")
@@ -51,16 +32,8 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[ServerProcess]:
 
 @pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _unavailable("the playwright package is not installed")
-    if not (Path(CHROMIUM).exists() or shutil.which(CHROMIUM)):
-        _unavailable(f"no Chromium at {CHROMIUM}")
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+    with chromium() as b:
         yield b
-        b.close()
 
 
 @pytest.fixture
@@ -77,41 +50,17 @@ def page(browser: Any, server: ServerProcess) -> Iterator[Any]:
     assert errors == [], f"JavaScript errors on the page: {errors}"
 
 
-def _idle(pg: Any) -> None:
-    pg.wait_for_selector("body[data-busy='0']", state="attached")
-
-
 def _upload(pg: Any, name: str, label: str) -> None:
     pg.click("#upload-panel summary")
     pg.set_input_files("#upload-file", [str(SAMPLES / f"{name}.yaml"), str(SAMPLES / f"{name}.pgm")])
     pg.fill("#upload-name", label)
     pg.click("#upload-button")
     pg.wait_for_function("document.getElementById('status').textContent.startsWith('Stored')")
-    _idle(pg)
+    idle(pg)
 
 
 def _count(pg: Any) -> int:
     return int(pg.text_content("#region-count"))
-
-
-def _click_region(pg: Any, region_id: int, *, shift: bool = False) -> None:
-    """Click the map at the region's label point (inside the region, wherever the polygon's bbox is)."""
-    x, y = pg.evaluate(
-        """(rid) => {
-          const f = window.regionmap.shown.features.find((f) => f.properties.id === rid);
-          const svg = document.getElementById('map-view');
-          const p = svg.createSVGPoint();
-          [p.x, p.y] = f.properties.label_point;
-          const s = p.matrixTransform(svg.getScreenCTM());
-          return [s.x, s.y];
-        }""",
-        region_id,
-    )
-    if shift:
-        pg.keyboard.down("Shift")
-    pg.mouse.click(x, y)
-    if shift:
-        pg.keyboard.up("Shift")
 
 
 def _region_ids(pg: Any) -> list[int]:
@@ -127,7 +76,7 @@ def test_upload_name_reload(page: Any, server: ServerProcess) -> None:
     assert page.locator("#regions-layer .region").count() == 9
     assert page.locator("#passages-layer .passage").count() >= 8
     rid = _region_ids(page)[3]
-    _click_region(page, rid)
+    click_region(page, rid)
     assert page.text_content("#selected-id") == f"#{rid}"
     page.fill("#name-input", "Kitchen")
     page.select_option("#category-select", "kitchen")
@@ -154,7 +103,7 @@ def test_upload_name_reload(page: Any, server: ServerProcess) -> None:
 def test_slider_recuts_and_apply_keeps_names(page: Any) -> None:
     _upload(page, "floorplan", "Slider")
     rid = _region_ids(page)[0]
-    _click_region(page, rid)
+    click_region(page, rid)
     page.fill("#name-input", "Hall")
     page.click("#save-button")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
@@ -190,18 +139,18 @@ def test_merge_and_split(page: Any) -> None:
     )
     corridor = max(feats, key=lambda p: p["perimeter_m"] / p["area_m2"] ** 0.5)
     room = corridor["neighbours"][0]
-    _click_region(page, corridor["id"])
-    _click_region(page, room, shift=True)
+    click_region(page, corridor["id"])
+    click_region(page, room, shift=True)
     assert page.is_enabled("#merge-button")
     page.click("#merge-button")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Merged')")
     assert _count(page) == 8
-    _click_region(page, corridor["id"])
+    click_region(page, corridor["id"])
     page.click("#split-button")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Split')")
     assert _count(page) == 9
     # a room with no narrowing refuses to split, and says so
-    _click_region(page, room if room in _region_ids(page) else _region_ids(page)[-1])
+    click_region(page, room if room in _region_ids(page) else _region_ids(page)[-1])
     page.click("#split-button")
     page.wait_for_selector("#status.error")
 
@@ -268,7 +217,7 @@ def test_small_and_large_maps_stay_responsive(
     page.wait_for_function(
         "document.getElementById('status').textContent.startsWith('Stored')", timeout=120_000
     )
-    _idle(page)
+    idle(page)
     assert page.get_attribute("#map-view", "viewBox") == f"0 0 {shape[1]} {shape[0]}"
     expected = page.evaluate("window.regionmap.map.n_regions")
     assert _count(page) == expected == page.locator("#regions-layer .region").count()
