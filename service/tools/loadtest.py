@@ -116,13 +116,17 @@ def _free_port() -> int:
 class Server:
     """``regionmap serve`` on a free loopback port, in a child process this object owns."""
 
-    def __init__(self, *, workers: int, timeout_s: float | None = None) -> None:
+    def __init__(
+        self, *, workers: int, timeout_s: float | None = None, database_url: str | None = None
+    ) -> None:
         self.port = _free_port()
         self.url = f"http://{HOST}:{self.port}"
         env = {k: v for k, v in os.environ.items() if not k.startswith("REGIONMAP_")}
         env["REGIONMAP_WORKERS"] = str(workers)
         if timeout_s is not None:
             env["REGIONMAP_REQUEST_TIMEOUT_S"] = str(timeout_s)
+        if database_url is not None:
+            env["REGIONMAP_DATABASE_URL"] = database_url
         cmd = [sys.executable, "-m", "service.cli", "serve", "--host", HOST, "--port", str(self.port),
                "--log-level", "warning"]
         # a file, not a pipe: a pipe nobody reads would stall the server once full; closed in stop()
