@@ -21,6 +21,12 @@ def test_ratios_compare_against_the_first_configuration() -> None:
     }
 
 
+def test_best_keeps_the_fastest_round_of_each_count() -> None:
+    rounds = [{"replicas": 1, "throughput_rps": 9.0}, {"replicas": 2, "throughput_rps": 12.0},
+              {"replicas": 1, "throughput_rps": 10.0}, {"replicas": 2, "throughput_rps": 11.0}]
+    assert storeload.best(rounds) == [rounds[2], rounds[1]]
+
+
 @pytest.mark.e2e
 def test_one_and_two_replicas_answer_every_request(tmp_path: Path) -> None:
     url = empty_database(postgres_url())

@@ -19,8 +19,10 @@ GETs /healthz on every replica every 0.2 s.
 Reported per replica count: throughput, p50/p95/p99 per route template, /healthz p99,
 errors (transport errors, 5xx and unexpected 4xx; 412 on a stored re-cut is a lost
 race, counted apart as a conflict), and at the end the ratios against one replica.
-Exit status 1 on any error. Both configurations run on the same machine, so the ratio is
-the figure to read, not the absolute rate. Needs httpx (the test extra).
+``--rounds R`` runs the whole sequence R times, alternating, and compares the best round
+(highest throughput) of each replica count, which is what a machine shared with other
+jobs allows. Exit status 1 on any error. Both configurations run on the same machine, so
+the ratio is the figure to read, not the absolute rate. Needs httpx (the test extra).
 """
 
 from __future__ import annotations
@@ -205,6 +207,15 @@ def run_replicas(n: int, *, database_url: str, clients: int, duration: float, wo
             s.close()
 
 
+def best(reports: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per replica count (in first-seen order), the report with the highest throughput."""
+    top: dict[int, dict[str, Any]] = {}
+    for r in reports:
+        if r["replicas"] not in top or r["throughput_rps"] > top[r["replicas"]]["throughput_rps"]:
+            top[r["replicas"]] = r
+    return list(top.values())
+
+
 def ratios(reports: list[dict[str, Any]]) -> dict[str, Any]:
     """Each configuration's throughput and p99s against the first's."""
     base = reports[0]
@@ -222,6 +233,10 @@ def ratios(reports: list[dict[str, Any]]) -> dict[str, Any]:
 
 def _print(reports: list[dict[str, Any]]) -> None:
     for r in reports:
+        if len(reports) > len(best(reports)) and r not in best(reports):
+            print(f"\n{r['replicas']} replica(s): {r['throughput_rps']} req/s, {r['errors']} errors "
+                  "(not the best round of its count)")
+            continue
         print(f"\n{r['replicas']} replica(s), {r['clients']} clients, {r['wall_s']} s: "
               f"{r['throughput_rps']} req/s, {r['errors']} errors, {r['conflicts']} re-cut conflicts (412), "
               f"/healthz p99 {r['healthz']['p99_ms']} ms ({r['healthz']['failures']} failed probes)")
@@ -230,7 +245,7 @@ def _print(reports: list[dict[str, Any]]) -> None:
             print(f"  {route:<58} {v['n']:>6} {v['p50']:>8} {v['p95']:>8} {v['p99']:>8}")
         for e in r["error_samples"]:
             print(f"  error: {e}")
-    for key, v in ratios(reports).items():
+    for key, v in ratios(best(reports)).items():
         print(f"\n{key} replicas: throughput x{v['throughput']}, /healthz p99 x{v['healthz_p99']}")
         for route, q in v["p99"].items():
             print(f"  p99 x{q:<6} {route}")
@@ -245,14 +260,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--clients", type=int, default=8, help="concurrent clients (default 8)")
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of load each (default 60)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes per replica (default 2)")
+    parser.add_argument("--rounds", type=int, default=1, help="run the sequence this many times (default 1)")
     parser.add_argument("--json", type=Path, default=None, help="also write the reports here")
     args = parser.parse_args(argv)
-    counts = [int(c) for c in args.replicas.split(",")]
+    counts = [int(c) for c in args.replicas.split(",")] * args.rounds
     reports = [run_replicas(n, database_url=args.database_url, clients=args.clients,
                             duration=args.duration, workers=args.workers) for n in counts]
     _print(reports)
     if args.json is not None:
-        args.json.write_text(json.dumps({"reports": reports, "ratios": ratios(reports)}, indent=2))
+        doc = {"reports": reports, "best": best(reports), "ratios": ratios(best(reports))}
+        args.json.write_text(json.dumps(doc, indent=2))
     return 1 if any(r["errors"] or r["healthz"]["failures"] for r in reports) else 0
 
 
