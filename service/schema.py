@@ -21,6 +21,7 @@ upgrading run under a transaction-scoped advisory lock (SQLite: the write lock o
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -72,6 +73,7 @@ def _config(connection: Connection | None = None) -> Config:
     return cfg
 
 
+@functools.cache
 def head_revision() -> str:
     """The revision this code needs (the newest migration)."""
     head = ScriptDirectory.from_config(_config()).get_current_head()

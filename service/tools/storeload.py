@@ -193,7 +193,7 @@ def run_replicas(n: int, *, database_url: str, clients: int, duration: float, wo
     servers = [Server(workers=workers, database_url=database_url) for _ in range(n)]
     try:
         for s in servers:
-            s.wait_ready()
+            s.wait_ready(timeout_s=180)  # slow when other jobs share the machine
         payloads = load_payloads(None)
         label = f"storeload {n} replicas {time.strftime('%H:%M:%S')}"
         maps = _store_maps(servers[0].url, payloads, label)
@@ -264,8 +264,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="also write the reports here")
     args = parser.parse_args(argv)
     counts = [int(c) for c in args.replicas.split(",")] * args.rounds
-    reports = [run_replicas(n, database_url=args.database_url, clients=args.clients,
-                            duration=args.duration, workers=args.workers) for n in counts]
+    reports = []
+    for n in counts:
+        reports.append(run_replicas(n, database_url=args.database_url, clients=args.clients,
+                                    duration=args.duration, workers=args.workers))
+        r = reports[-1]
+        print(f"round {len(reports)}/{len(counts)}: {n} replica(s), {r['throughput_rps']} req/s, "
+              f"{r['errors']} errors", file=sys.stderr, flush=True)
     _print(reports)
     if args.json is not None:
         doc = {"reports": reports, "best": best(reports), "ratios": ratios(best(reports))}
