@@ -22,7 +22,7 @@ from segmentation import Segmentation, load_map, segment
 from service import cli, schema
 from service.store import MapNotStoredError, Store, _encode_grid, encode_segmentation, make_engine, metadata
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "sample_maps"
 NAMES = {1: "kitchen", 2: "hall", 4: "office 2.14"}  # region id -> name, on every stored map
 

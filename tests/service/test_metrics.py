@@ -19,7 +19,7 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient` is deprecated")
     from fastapi.testclient import TestClient
 
-SAMPLES = Path(__file__).resolve().parents[1] / "sample_maps"
+SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 MAX_BODY = 1 << 20
 
 

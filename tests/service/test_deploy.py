@@ -17,7 +17,7 @@ from service.app import create_app
 from service.cli import build_parser
 from service.settings import Settings
 
-DEPLOY = Path(__file__).resolve().parents[1] / "deploy"
+DEPLOY = Path(__file__).resolve().parents[2] / "deploy"
 K8S = DEPLOY / "kubernetes"
 SETTINGS = {f"REGIONMAP_{name.upper()}" for name in Settings.__dataclass_fields__}
 SERVER_ALLOWANCE_MIB = 512  # the server process besides its workers (about 150 MiB resident when idle)
