@@ -155,7 +155,7 @@ if __name__ == "__main__":
 def test_the_watchdog_ends_a_worker_whose_parent_was_killed(tmp_path: Path) -> None:
     script = tmp_path / "orphan.py"
     script.write_text(_ORPHAN_SCRIPT)
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True, cwd=root,
                               env={**os.environ, "PYTHONPATH": str(root)}, start_new_session=True)
     try:
