@@ -17,13 +17,14 @@ RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin regionmap \
 
 WORKDIR /src
 # only what the service needs: the three packages without service/tools, the sample maps (service/samples
-# links to sample_maps/) and the metadata (.dockerignore)
+# links to sample_maps/) and the metadata (.dockerignore); psycopg for PostgreSQL
+# (REGIONMAP_DATABASE_URL=postgresql+psycopg://...)
 COPY pyproject.toml README.md ./
 COPY segmentation ./segmentation
 COPY polygons ./polygons
 COPY service ./service
 COPY sample_maps ./sample_maps
-RUN python -m pip install . \
+RUN python -m pip install ".[postgres]" \
     && rm -rf /src/build /src/*.egg-info
 
 USER regionmap

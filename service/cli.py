@@ -213,12 +213,27 @@ def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120
         return f"could not store the sample map ({err}); post it with the curl command above"
 
 
+def _prepare_database(settings: Settings) -> None:
+    """Create an empty database, or refuse to start on one whose schema is not this code's."""
+    from . import schema
+    from .store import DEFAULT_DATABASE_URL, make_engine
+
+    engine = make_engine(settings.database_url or DEFAULT_DATABASE_URL)
+    try:
+        schema.prepare(engine)
+    except OSError as err:
+        raise CliError(f"cannot open the database: {err}") from err
+    finally:
+        engine.dispose()
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     import dataclasses
 
     import uvicorn
 
     from .app import create_app
+    from .logs import log_config
 
     try:
         settings = Settings.from_env()
@@ -226,6 +241,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, **overrides)
     except SettingsError as err:
         raise CliError(str(err)) from err
+    _prepare_database(settings)
     if args.sample:
         import threading
 
@@ -237,7 +253,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
             print(f"regionmap: {line}", file=sys.stderr, flush=True)
 
         threading.Thread(target=announce, name="store-sample", daemon=True).start()
-    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level)
+    logging: dict[str, Any] = {}
+    config = log_config(settings.log_format, args.log_level)
+    if config is not None:  # JSON lines: our access log replaces uvicorn's
+        logging = {"log_config": config, "access_log": False}
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level,
+                **logging)
     return 0
 
 
@@ -315,6 +336,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="uvicorn log level (default info)")
     srv.set_defaults(run=cmd_serve)
 
+    from .db_cli import register as register_db_commands
+
+    register_db_commands(sub)
     _add_tool_commands(sub)
     return parser
 

@@ -8,8 +8,10 @@ sent, not as a decoded grid: bytes are smaller to pass to a worker, and decoding
 
 from __future__ import annotations
 
+import dataclasses
 import json
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from segmentation import LoadParameters, OccupancyGrid, Segmentation, segment
@@ -22,6 +24,7 @@ from .params import Options
 __all__ = [
     "MapSource",
     "Job",
+    "Answer",
     "load_grid",
     "segment_grid",
     "GridJob",
@@ -50,6 +53,14 @@ class Job:
     max_pixels: int
     max_leaves: int | None = None
     format: str = DEFAULT_FORMAT
+
+
+@dataclass(frozen=True)
+class Answer:
+    """A job's answer, ready to send, and the seconds each stage took (for the service's metrics)."""
+
+    body: bytes
+    timings: dict[str, float] = field(default_factory=dict)
 
 
 def load_grid(source: MapSource, *, max_pixels: int) -> OccupancyGrid:
@@ -84,14 +95,21 @@ def segment_stored_grid(job: GridJob) -> Segmentation:
 
 
 def run_segmentation(job: Job) -> Segmentation:
-    """Load the job's map and segment it."""
+    """Load the job's map and segment it; ``timings`` has the segmentation's stages and ``load``."""
+    t0 = time.perf_counter()
     grid = load_grid(job.source, max_pixels=job.max_pixels)
-    return segment_grid(grid, job.options, max_leaves=job.max_leaves)
+    load_s = time.perf_counter() - t0
+    seg = segment_grid(grid, job.options, max_leaves=job.max_leaves)
+    return dataclasses.replace(seg, timings={"load": load_s, **seg.timings})
 
 
-def export(job: Job) -> bytes:
-    """The job's map segmented and exported in the job's format, ready to send."""
-    return get_format(job.format).export(run_segmentation(job), {}, job.options.output)
+def export(job: Job) -> Answer:
+    """The job's map segmented and exported in the job's format, ready to send, with the stage
+    timings and the export's own (keyed by the format's name)."""
+    seg = run_segmentation(job)
+    t0 = time.perf_counter()
+    body = get_format(job.format).export(seg, {}, job.options.output)
+    return Answer(body, {**seg.timings, job.format: time.perf_counter() - t0})
 
 
 def warm_up() -> bool:

@@ -29,9 +29,10 @@ _ERRORS = responses(400, 401, 403, 408, 413, 415, 422, 503)
 def _export_route(fmt: OutputFormat) -> Callable[..., Awaitable[Response]]:
     async def export_map(request: Request, state: StateDep, pool: PoolDep) -> Response:
         job = dataclasses.replace(await read_job(request, state.settings), format=fmt.name)
-        body = await pool.run(jobs.export, job, timeout_s=state.settings.request_timeout_s,
-                              gone=request.is_disconnected)
-        return Response(body, media_type=fmt.media_type)
+        answer = await pool.run(jobs.export, job, timeout_s=state.settings.request_timeout_s,
+                                gone=request.is_disconnected)
+        state.metrics.observe_stages(answer.timings)
+        return Response(answer.body, media_type=fmt.media_type)
 
     export_map.__doc__ = (f"Segment an occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a "
                           f"nav_msgs/OccupancyGrid as JSON) into regions, answered as {fmt.description} "
