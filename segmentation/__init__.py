@@ -10,8 +10,10 @@ from .errors import (
     MapFormatError,
     MapNotFoundError,
     MapTooLargeError,
+    NoRouteError,
     ParameterError,
     RegionMapError,
+    RegionNotFoundError,
     UnknownMethodError,
 )
 from .grid import FREE, FREE_MAX, NO_REGION, OCCUPIED, UNKNOWN, OccupancyGrid
@@ -30,7 +32,9 @@ __all__ = [
     "MapFormatError",
     "MapNotFoundError",
     "MapTooLargeError",
+    "NoRouteError",
     "ParameterError",
+    "RegionNotFoundError",
     "RegionMapError",
     "UnknownMethodError",
     "FREE",

@@ -15,6 +15,8 @@ __all__ = [
     "ParameterError",
     "UnknownMethodError",
     "ComputeLimitError",
+    "RegionNotFoundError",
+    "NoRouteError",
 ]
 
 
@@ -47,3 +49,11 @@ class UnknownMethodError(ParameterError, KeyError):
 
 class ComputeLimitError(RegionMapError, RuntimeError):
     """The map decomposes into more quadtree leaves than the configured maximum."""
+
+
+class RegionNotFoundError(RegionMapError, LookupError):
+    """A region id or name the map does not have; the message lists what it does have."""
+
+
+class NoRouteError(RegionMapError, LookupError):
+    """Two regions of the map that no chain of passages connects."""
