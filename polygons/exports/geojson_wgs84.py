@@ -1,0 +1,123 @@
+"""Regions and openings as RFC 7946 GeoJSON in WGS 84 longitude and latitude.
+
+RFC 7946 section 4 fixes GeoJSON coordinates to WGS 84 ``[longitude, latitude]``; GIS tools (GDAL,
+QGIS) read any GeoJSON that way, so the map-frame GeoJSON of :func:`polygons.to_feature_collection`
+lands near (0, 0) degrees there. This one is placed by a :class:`polygons.georef.GeoAnchor` (the
+map point whose latitude and longitude are known, and the compass bearing of the map's x axis),
+through the local tangent plane (:mod:`polygons.georef`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from segmentation.grid import OccupancyGrid
+from segmentation.result import Segmentation
+
+from ..georef import GeoAnchor, geometries_to_wgs84
+from ..named import Named, named_map
+from ..navigation import goal_poses, openings
+from ._common import Export, check_positive_int, json_bytes, region_polygons
+
+__all__ = ["MEDIA_TYPE", "geojson_wgs84", "anchor_member"]
+
+MEDIA_TYPE = "application/geo+json"
+
+
+def anchor_member(anchor: GeoAnchor) -> dict[str, Any]:
+    """The anchor as JSON, for the collection's ``regionmap`` foreign member."""
+    return {
+        "lat_deg": anchor.lat_deg,
+        "lon_deg": anchor.lon_deg,
+        "x_axis_bearing_deg": anchor.x_axis_bearing_deg,
+        "map_xy": list(anchor.map_xy),
+    }
+
+
+def geometry_json(geom: Any, decimals: int) -> dict[str, Any]:
+    """GeoJSON geometry object of a shapely geometry, coordinates rounded."""
+    text = shapely.to_geojson(shapely.transform(geom, lambda c: np.round(c, decimals) + 0.0))
+    return dict(json.loads(text))
+
+
+def geojson_wgs84(
+    source: Segmentation | NDArray[np.integer],
+    regions: Mapping[int, Named] | None = None,
+    *,
+    grid: OccupancyGrid | None = None,
+    region_ids: Mapping[int, int] | None = None,
+    anchor: GeoAnchor,
+    simplify_m: float | None = None,
+    decimals: int = 9,
+) -> Export:
+    """Regions (Polygon/MultiPolygon) and openings (LineString) in WGS 84 degrees.
+
+    Parameters
+    ----------
+    source, regions, grid, region_ids
+        The named map (see :func:`polygons.named.named_map`).
+    anchor : GeoAnchor, keyword-only
+        Where the map lies on the Earth.
+    simplify_m : float, keyword-only
+        Coverage-simplify the regions first (metres).
+    decimals : int, keyword-only
+        Decimals of the degrees (9 = 0.1 mm).
+
+    Returns
+    -------
+    Export
+        ``application/geo+json``. Region features (``id`` ``region-<id>``) carry ``kind:
+        "region"``, ``id``, ``name``, ``category``, ``area_m2``, ``goal`` (``[lon, lat]`` of
+        the goal pose) and ``clearance_m``; opening features (``opening-<a>-<b>-<k>``) carry
+        ``kind: "opening"``, ``regions`` and ``width_m``. The ``regionmap`` member has the
+        frame and the anchor.
+    """
+    named = named_map(source, regions, grid=grid, region_ids=region_ids)
+    places = check_positive_int(decimals, "decimals")
+    shapes = region_polygons(named, simplify_m=simplify_m)
+    goals = goal_poses(named)
+    ops = openings(named)
+    geo = geometries_to_wgs84(np.array(list(shapes.values()), dtype=object), anchor)
+    goal_geo = geometries_to_wgs84(
+        shapely.points(np.array([(g.x, g.y) for g in goals.values()]).reshape(-1, 2)), anchor
+    )
+    features = []
+    for k, rid in enumerate(shapes):
+        props = {
+            "kind": "region",
+            "id": rid,
+            "name": named.name(rid),
+            "category": named.category(rid),
+            "area_m2": round(float(shapes[rid].area), 6),
+            "goal": geometry_json(goal_geo[k], places)["coordinates"],
+            "clearance_m": round(goals[rid].clearance_m, 6),
+        }
+        features.append(
+            {
+                "type": "Feature",
+                "id": f"region-{rid}",
+                "geometry": geometry_json(geo[k], places),
+                "properties": props,
+            }
+        )
+    lines = geometries_to_wgs84(ops.geoms, anchor)
+    seen: dict[tuple[int, int], int] = {}
+    for k, (a, b) in enumerate(ops.regions.tolist()):
+        seen[a, b] = seen.get((a, b), 0) + 1
+        props = {"kind": "opening", "regions": [a, b], "width_m": round(float(ops.widths_m[k]), 6)}
+        fid = f"opening-{a}-{b}-{seen[a, b]}"
+        features.append(
+            {"type": "Feature", "id": fid, "geometry": geometry_json(lines[k], places), "properties": props}
+        )
+    doc = {
+        "type": "FeatureCollection",
+        "features": features,
+        "regionmap": {"frame": "wgs84", "units": "deg", "anchor": anchor_member(anchor)},
+    }
+    return Export(json_bytes(doc), MEDIA_TYPE, "regions_wgs84.geojson")
