@@ -95,20 +95,12 @@ def _archive(
     frame_id: str,
     topics: tuple[str, str],
 ) -> Export:
-    for what, text in (
-        ("stem", stem),
-        ("frame_id", frame_id),
-        ("mask_topic", topics[0]),
-        ("info_topic", topics[1]),
-    ):
-        if (
-            not isinstance(text, str)
-            or not text
-            or any(c.isspace() for c in text)
-            or "/" in text
-            and what == "stem"
-        ):
+    names = (("stem", stem), ("frame_id", frame_id), ("mask_topic", topics[0]), ("info_topic", topics[1]))
+    for what, text in names:
+        if not isinstance(text, str) or not text or any(c.isspace() for c in text):
             raise ParameterError(f"{what} must be a non-empty string without spaces, got {text!r}")
+    if "/" in stem:
+        raise ParameterError(f"stem is a file name stem, without '/', got {stem!r}")
     scale = kind == "speed"
     files = [
         (f"{stem}.yaml", _map_yaml(named.grid, f"{stem}.pgm", scale=scale)),
