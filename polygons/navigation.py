@@ -1,8 +1,9 @@
 """What a robot asks of a named map: where am I, where do I drive to, how do I get there.
 
 * :func:`goal_poses`: per region, the free cell of largest clearance (distance to the nearest
-  non-free cell, :func:`segmentation.clearance.clearance`), a point a robot can drive to; the
-  label point (centre of the maximum inscribed circle of the *polygon*) can sit next to clutter.
+  non-free cell, :func:`segmentation.clearance.clearance`; of a plateau, the cell nearest the
+  region's centroid), a point a robot can drive to; the label point (centre of the maximum
+  inscribed circle of the *polygon*) can sit next to clutter.
 * :func:`openings`: every passage of :func:`polygons.passages` split into its connected parts,
   each with its midpoint and width (its length along the shared boundary).
 * :func:`locate`: the region holding each map-frame point, or the nearest one within a
@@ -21,7 +22,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.ndimage as ndi
 import scipy.sparse as sp
 import shapely
 from numpy.typing import ArrayLike, NDArray
@@ -68,8 +68,9 @@ class GoalPose:
 def goal_poses(named: NamedMap) -> dict[int, GoalPose]:
     """The free cell of largest clearance of every region, as a pose at the cell's centre.
 
-    Ties go to the first such cell in row order (lowest row, then column), so the result is
-    deterministic.
+    Of the cells within one cell (``resolution``) of the region's largest clearance, the one
+    nearest the centroid of the region's cells is chosen (remaining ties: the first in row
+    order), so the goal of a corridor of even width is halfway along it.
 
     Returns
     -------
@@ -89,15 +90,30 @@ def goal_poses(named: NamedMap) -> dict[int, GoalPose]:
     grid = named.grid
     if named.ids.size == 0:
         return {}
-    dist = clearance(grid.free, grid.resolution).dist[: grid.height, : grid.width]
-    cells = ndi.maximum_position(dist, labels=named.id_raster, index=named.ids)
-    rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
-    xy = grid.grid_to_map(rc[:, ::-1] + 0.5)
-    out = {}
-    for k, rid in enumerate(named.ids.tolist()):
-        r, c = (int(v) for v in rc[k])
-        out[rid] = GoalPose(rid, float(xy[k, 0]), float(xy[k, 1]), 0.0, float(dist[r, c]))
-    return out
+    dist = clearance(grid.free, grid.resolution).dist[: grid.height, : grid.width].ravel()
+    ids = named.id_raster.ravel()
+    n = int(named.ids.max()) + 1
+    best = np.full(n, -np.inf, dtype=np.float32)
+    np.maximum.at(best, ids, dist)
+    inside = ids != NO_REGION
+    r_all, c_all = np.divmod(np.arange(ids.size), grid.width)
+    count = np.bincount(ids[inside], minlength=n).clip(min=1)
+    mid_r = np.bincount(ids[inside], weights=r_all[inside], minlength=n) / count
+    mid_c = np.bincount(ids[inside], weights=c_all[inside], minlength=n) / count
+    # the clearance plateau (a corridor's whole axis) ends wherever the cells do; the cell of
+    # it nearest the region's centroid is a goal in the middle of the corridor, not at its end
+    near = np.flatnonzero(inside & (dist >= best[ids] - grid.resolution))
+    off = (r_all[near] - mid_r[ids[near]]) ** 2 + (c_all[near] - mid_c[ids[near]]) ** 2
+    order = np.lexsort((near, off, ids[near]))
+    _, first = np.unique(ids[near][order], return_index=True)
+    pick = near[order][first]
+    r, c = np.divmod(pick, grid.width)
+    xy = grid.grid_to_map(np.stack([c + 0.5, r + 0.5], axis=1))
+    cl = dist[pick]
+    return {
+        rid: GoalPose(rid, float(xy[k, 0]), float(xy[k, 1]), 0.0, float(cl[k]))
+        for k, rid in enumerate(named.ids.tolist())
+    }
 
 
 @dataclass(frozen=True, eq=False)
