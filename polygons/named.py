@@ -136,10 +136,11 @@ def _id_lut(labels: NDArray[np.int64], region_ids: Mapping[int, int] | None) -> 
         raise ParameterError(
             f"region_ids must map raster labels to region ids, got {type(region_ids).__name__}"
         )
-    missing = sorted(set(labels.tolist()) - set(region_ids))
+    present = set(labels.tolist())
+    missing = sorted(present - set(region_ids))
     if missing:
         raise ParameterError(f"region_ids has no id for raster label(s) {_quoted(missing)}")
-    ids = [v for k, v in region_ids.items() if k in set(labels.tolist())]
+    ids = [v for k, v in region_ids.items() if k in present]
     bad = [v for v in ids if isinstance(v, bool) or not isinstance(v, int | np.integer) or v <= 0]
     if bad:
         raise ParameterError(f"region ids must be positive integers, got {_quoted(bad)}")

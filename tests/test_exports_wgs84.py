@@ -129,3 +129,33 @@ def test_every_regionmap_category_has_an_imdf_unit_category():
     from service.store import CATEGORIES
 
     assert sorted(UNIT_CATEGORIES) == sorted(CATEGORIES)
+
+
+def test_a_map_frame_collection_moves_to_wgs84_with_its_point_properties():
+    from polygons import to_feature_collection
+    from polygons.exports.geojson_wgs84 import feature_collection_to_wgs84
+    from segmentation.errors import ParameterError
+
+    r, g = floor()
+    fc = to_feature_collection(r, g, convex_parts=True)
+    out = feature_collection_to_wgs84(fc, ANCHOR)
+    assert out["regionmap"]["frame"] == "wgs84" and out["regionmap"]["anchor"]["lon_deg"] == ANCHOR.lon_deg
+    for before, after in zip(fc["features"], out["features"], strict=True):
+        moved = shapely.transform(
+            shapely.geometry.shape(before["geometry"]), lambda xy: map_to_wgs84(xy, ANCHOR)
+        )
+        assert np.allclose(
+            shapely.get_coordinates(shapely.geometry.shape(after["geometry"])),
+            shapely.get_coordinates(moved),
+            atol=1e-9,
+        )
+        p, q = before["properties"], after["properties"]
+        if p["kind"] == "region":
+            assert q["label_point"] == pytest.approx(list(map_to_wgs84(p["label_point"], ANCHOR)), abs=1e-9)
+            assert shapely.geometry.shape(after["geometry"]).contains(shapely.Point(q["label_point"]))
+            assert q["area_m2"] == p["area_m2"]
+            assert q["bbox"] == pytest.approx(
+                list(shapely.bounds(shapely.geometry.shape(after["geometry"]))), abs=1e-9
+            )
+    with pytest.raises(ParameterError, match="only a map-frame collection"):
+        feature_collection_to_wgs84(to_feature_collection(r, g, frame="pixel"), ANCHOR)

@@ -17,15 +17,16 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from segmentation.errors import ParameterError
 from segmentation.grid import OccupancyGrid
 from segmentation.result import Segmentation
 
-from ..georef import GeoAnchor, geometries_to_wgs84
+from ..georef import GeoAnchor, geometries_to_wgs84, map_to_wgs84
 from ..named import Named, named_map
 from ..navigation import goal_poses, openings
 from ._common import Export, check_positive_int, json_bytes, region_polygons
 
-__all__ = ["MEDIA_TYPE", "geojson_wgs84", "anchor_member"]
+__all__ = ["MEDIA_TYPE", "geojson_wgs84", "anchor_member", "feature_collection_to_wgs84"]
 
 MEDIA_TYPE = "application/geo+json"
 
@@ -121,3 +122,44 @@ def geojson_wgs84(
         "regionmap": {"frame": "wgs84", "units": "deg", "anchor": anchor_member(anchor)},
     }
     return Export(json_bytes(doc), MEDIA_TYPE, "regions_wgs84.geojson")
+
+
+_POINT_PROPERTIES = ("centroid", "label_point", "goal")  # map-frame [x, y] properties of a feature
+
+
+def feature_collection_to_wgs84(
+    fc: dict[str, Any], anchor: GeoAnchor, *, decimals: int = 9
+) -> dict[str, Any]:
+    """A map-frame FeatureCollection of :func:`polygons.to_feature_collection` in WGS 84 degrees.
+
+    Every geometry moves, and so do the properties that are map-frame positions (``centroid``,
+    ``label_point``, ``goal``, ``convex_parts``); ``bbox`` is recomputed in degrees. Lengths and
+    areas (``area_m2``, ``length_m``, ...) stay in metres. The ``regionmap`` member says
+    ``frame: "wgs84"`` and carries the anchor.
+
+    Raises
+    ------
+    ParameterError
+        The collection is not in the map frame (pixel coordinates cannot be georeferenced).
+    """
+    places = check_positive_int(decimals, "decimals")
+    meta = dict(fc.get("regionmap") or {})
+    if meta.get("frame") != "map":
+        raise ParameterError(
+            f"only a map-frame collection can be georeferenced, got frame {meta.get('frame')!r}"
+        )
+    features = []
+    for f in fc["features"]:
+        geom = geometries_to_wgs84(shapely.geometry.shape(f["geometry"]), anchor)
+        props = dict(f["properties"])
+        for key in _POINT_PROPERTIES:
+            if props.get(key) is not None:
+                props[key] = np.round(map_to_wgs84(props[key], anchor), places).tolist()
+        if props.get("convex_parts") is not None:
+            parts = geometries_to_wgs84(shapely.geometry.shape(props["convex_parts"]), anchor)
+            props["convex_parts"] = geometry_json(parts, places)
+        if "bbox" in props:
+            props["bbox"] = np.round(shapely.bounds(geom), places).tolist()
+        features.append({**f, "geometry": geometry_json(geom, places), "properties": props})
+    meta.update(frame="wgs84", units="deg", y_axis="north", anchor=anchor_member(anchor))
+    return {**fc, "features": features, "regionmap": meta}
