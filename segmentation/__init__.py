@@ -11,6 +11,7 @@ from .errors import (
     MapTooLargeError,
     ParameterError,
     RegionMapError,
+    RegistrationError,
     UnknownMethodError,
 )
 from .grid import FREE, FREE_MAX, NO_REGION, OCCUPIED, UNKNOWN, OccupancyGrid
@@ -35,6 +36,7 @@ __all__ = [
     "MapTooLargeError",
     "ParameterError",
     "RegionMapError",
+    "RegistrationError",
     "UnknownMethodError",
     "FREE",
     "FREE_MAX",

@@ -15,6 +15,7 @@ __all__ = [
     "ParameterError",
     "UnknownMethodError",
     "ComputeLimitError",
+    "RegistrationError",
 ]
 
 
@@ -47,3 +48,7 @@ class UnknownMethodError(ParameterError, KeyError):
 
 class ComputeLimitError(RegionMapError, RuntimeError):
     """The map decomposes into more quadtree leaves than the configured maximum."""
+
+
+class RegistrationError(RegionMapError, ValueError):
+    """A new map fits the current one too poorly to carry names over (a different floor?)."""
