@@ -49,6 +49,7 @@ __all__ = [
 MIN_FIT = 0.5  # wall agreement below which two grids are taken to show different floors
 TOLERANCE_M = 0.1  # a wall cell agrees when a wall of the other map is this close
 MIN_OVERLAP = 0.2  # share of the smaller map's free cells that must fall on the other map
+SAME_FRAME_FIT = 0.8  # the frames agree without a search when their own placement fits this well
 
 _COARSE_SIDE = 256  # px: the rotation/translation search runs on a level this size
 _HISTOGRAM_SIDE = 1024  # px: orientation histograms on a level this size
@@ -58,7 +59,7 @@ _CANDIDATE_SEPARATION_DEG = 10.0
 _N_SHIFTS = 3  # translation hypotheses per rotation (phase correlation peaks)
 _N_FINALISTS = 6  # hypotheses refined before the best is chosen
 _HISTOGRAM_BLUR = 3.0  # px: wide enough that staircase edges of turned walls give their true direction
-_FIT_SAMPLE_STRIDE = 2  # free cells sampled every this many rows and columns for the overlap
+_FIT_SAMPLE_STRIDE = 4  # free cells sampled every this many rows and columns for the overlap
 
 
 @dataclass(frozen=True)
@@ -198,8 +199,10 @@ def register(
     Returns
     -------
     Registration
-        ``same_frame`` when the map frames agree (the identity fits at least as well as
-        ``min_fit``), else the estimated rigid transform.
+        ``same_frame`` when the map frames agree: the new grid placed by its own
+        resolution and origin fits with at least :data:`SAME_FRAME_FIT` (no search is
+        run), or better than any transform the search finds. Otherwise the estimated
+        rigid transform.
 
     Raises
     ------
@@ -218,7 +221,7 @@ def register(
     >>> new = OccupancyGrid(np.rot90(cells).copy(), 0.05)
     >>> r = register(cur, new)
     >>> r.same_frame, round(r.transform.rotation_deg), round(r.fit.score, 2)
-    (False, -90, 1.0)
+    (False, 90, 1.0)
     """
     _check_fraction(min_fit, "min_fit")
     _check_fraction(min_overlap, "min_overlap")
@@ -226,14 +229,21 @@ def register(
         raise ParameterError(f"tolerance_m must be a finite number > 0 m, got {tolerance_m!r}")
     tol_px = tolerance_m / current.resolution
     cur_m, new_m = _Masks.of(current), _Masks.of(new)
+    for which, m in (("current", cur_m), ("new", new_m)):
+        if len(m.wall_xy) < _MIN_WALLS:
+            raise RegistrationError(
+                f"the {which} map has {len(m.wall_xy)} wall cells; at least {_MIN_WALLS} are needed "
+                "to place one map on the other"
+            )
     identity = map_transform(current, new, RigidTransform(0.0, (0.0, 0.0)))
     fit = _fit(cur_m, new_m, identity, tol_px)
-    if fit.score >= min_fit and fit.overlap >= min_overlap:
+    same_frame = fit.overlap >= min_overlap
+    if same_frame and fit.score >= max(min_fit, SAME_FRAME_FIT):
         return _registration(current, new, identity, fit, same_frame=True)
     estimated = _estimate(current, new, cur_m, new_m, tol_px)
     est_fit = _fit(cur_m, new_m, estimated, tol_px)
-    if est_fit.score > fit.score or fit.overlap < min_overlap:
-        fit, best = est_fit, estimated
+    if est_fit.score > fit.score or not same_frame:
+        fit, best, same_frame = est_fit, estimated, False
     else:
         best = identity
     if fit.score < min_fit or fit.overlap < min_overlap:
@@ -242,7 +252,7 @@ def register(
             f"(at least {min_fit:.2f} needed) over {fit.overlap:.0%} of the smaller map's free space "
             f"(at least {min_overlap:.0%} needed); is it the same floor?"
         )
-    return _registration(current, new, best, fit, same_frame=False)
+    return _registration(current, new, best, fit, same_frame=same_frame)
 
 
 def alignment_fit(
@@ -272,7 +282,9 @@ def alignment_fit(
     return _fit(_Masks.of(current), _Masks.of(new), a, tolerance_m / current.resolution)
 
 
-def map_transform(current: OccupancyGrid, new: OccupancyGrid, transform: RigidTransform) -> NDArray[np.float64]:
+def map_transform(
+    current: OccupancyGrid, new: OccupancyGrid, transform: RigidTransform
+) -> NDArray[np.float64]:
     """The grid affine (new cells -> current cells) of a map-frame transform (new -> current, metres)."""
     return (np.linalg.inv(_to_map(current)) @ transform.matrix() @ _to_map(new))[:2]
 
@@ -303,6 +315,11 @@ def _to_map(grid: OccupancyGrid) -> NDArray[np.float64]:
     return np.array([[a, b, xoff], [d, e, yoff], [0.0, 0.0, 1.0]])
 
 
+def _inverse(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The inverse of a 2x3 affine, as 2x3."""
+    return np.asarray(np.linalg.inv(_homogeneous(a))[:2], dtype=np.float64)
+
+
 def _apply(a: NDArray[np.float64], xy: NDArray[np.float64]) -> NDArray[np.float64]:
     xy = np.asarray(xy, dtype=np.float64)
     x, y = xy[..., 0], xy[..., 1]  # written out: a (n, 2) @ (2, 2) matmul is many times slower
@@ -322,10 +339,13 @@ class _Masks:
         near_occupied = cv2.dilate(occupied.view(np.uint8), _CROSS).view(bool)
         self.walls = near_free & ~free & (occupied | near_occupied)
         rows, cols = np.nonzero(self.walls)
-        self.wall_xy = np.column_stack([cols + 0.5, rows + 0.5])
+        self.wall_xy: NDArray[np.float64] = np.column_stack([cols + 0.5, rows + 0.5]).astype(np.float64)
         rows, cols = np.nonzero(free[::_FIT_SAMPLE_STRIDE, ::_FIT_SAMPLE_STRIDE])
-        self.free_xy = np.column_stack([cols, rows]) * _FIT_SAMPLE_STRIDE + 0.5
+        self.free_xy: NDArray[np.float64] = (np.column_stack([cols, rows]) * _FIT_SAMPLE_STRIDE + 0.5).astype(
+            np.float64
+        )
         self._near_walls: dict[int, NDArray[np.bool_]] = {}
+        self._chance: dict[int, float] = {}
 
     @classmethod
     def of(cls, grid: OccupancyGrid) -> _Masks:
@@ -341,17 +361,24 @@ class _Masks:
             self._near_walls[key] = cv2.dilate(self.walls.view(np.uint8), disk).view(bool)
         return self._near_walls[key]
 
-    def lookup(self, xy: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp]]:
-        """Which points fall on known cells, and the cells they fall on."""
+    def chance(self, tol_cells: float) -> float:
+        """Share of known cells near a wall: how often a point dropped anywhere agrees by chance."""
+        key = round(tol_cells * 1000)
+        if key not in self._chance:
+            known = int(np.count_nonzero(self.known))
+            near = int(np.count_nonzero(self.near_walls(tol_cells) & self.known))
+            self._chance[key] = near / known if known else 0.0
+        return self._chance[key]
+
+    def lookup(self, xy: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """Rows and columns of the known cells that points ``(n, 2)`` fall on (points elsewhere left out)."""
         c = np.floor(xy[:, 0]).astype(np.intp)
         r = np.floor(xy[:, 1]).astype(np.intp)
         h, w = self.known.shape
         inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
         r, c = r[inside], c[inside]
         on_known = self.known[r, c]
-        hit = np.zeros(len(xy), bool)
-        hit[np.flatnonzero(inside)[on_known]] = True
-        return hit, r[on_known], c[on_known]
+        return r[on_known], c[on_known]
 
 
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
@@ -362,23 +389,38 @@ def _walls_agreeing(
     src: _Masks, dst: _Masks, affine: NDArray[np.float64], tol_cells: float
 ) -> tuple[int, int]:
     """Wall cells of ``src`` that land on known cells of ``dst``, and how many of them near a wall there."""
-    on_known, r, c = dst.lookup(_apply(affine, src.wall_xy))
-    return int(on_known.sum()), int(dst.near_walls(tol_cells)[r, c].sum())
+    r, c = dst.lookup(_apply(affine, src.wall_xy))
+    return len(r), int(np.count_nonzero(dst.near_walls(tol_cells)[r, c]))
+
+
+def _beyond_chance(observed: float, chance: float) -> float:
+    """Agreement corrected for chance, as Cohen's kappa: 0 when no better than chance, 1 when perfect."""
+    return max(0.0, (observed - chance) / (1.0 - chance)) if chance < 1.0 else 0.0
+
+
+def _support(cur: _Masks, new: _Masks, affine: NDArray[np.float64], tol_px: float) -> int:
+    """Wall cells of both grids that agree (:attr:`Fit.agreeing`), what ranks hypotheses on one level."""
+    inverse = _inverse(affine)
+    scale = math.sqrt(abs(np.linalg.det(affine[:, :2])))
+    return (
+        _walls_agreeing(new, cur, affine, tol_px)[1] + _walls_agreeing(cur, new, inverse, tol_px / scale)[1]
+    )
 
 
 def _fit(cur: _Masks, new: _Masks, affine: NDArray[np.float64], tol_px: float) -> Fit:
     """The :class:`Fit` of ``new`` placed on ``cur`` by ``affine`` (new cells -> current cells)."""
-    inverse = np.linalg.inv(_homogeneous(affine))[:2]
+    inverse = _inverse(affine)
     scale = math.sqrt(abs(np.linalg.det(affine[:, :2])))
     n_new, ok_new = _walls_agreeing(new, cur, affine, tol_px)
     n_cur, ok_cur = _walls_agreeing(cur, new, inverse, tol_px / scale)
-    if min(n_new, n_cur) < _MIN_WALLS or ok_new + ok_cur == 0:
+    if min(n_new, n_cur) < _MIN_WALLS:
         score = 0.0
     else:
-        p, r = ok_new / n_new, ok_cur / n_cur
+        p = _beyond_chance(ok_new / n_new, cur.chance(tol_px))
+        r = _beyond_chance(ok_cur / n_cur, new.chance(tol_px / scale))
         score = 2 * p * r / (p + r) if p + r > 0 else 0.0
-    share_new = cur.lookup(_apply(affine, new.free_xy))[0].mean() if len(new.free_xy) else 0.0
-    share_cur = new.lookup(_apply(inverse, cur.free_xy))[0].mean() if len(cur.free_xy) else 0.0
+    share_new = len(cur.lookup(_apply(affine, new.free_xy))[0]) / max(1, len(new.free_xy))
+    share_cur = len(new.lookup(_apply(inverse, cur.free_xy))[0]) / max(1, len(cur.free_xy))
     return Fit(float(score), float(max(share_new, share_cur)), n_new + n_cur, ok_new + ok_cur)
 
 
@@ -401,7 +443,8 @@ def _warp(
 ) -> NDArray[np.float32]:
     """Resample ``image`` on a grid of ``shape``; ``dst_to_src`` maps output to input grid coordinates."""
     flags = (cv2.INTER_LINEAR if linear else cv2.INTER_NEAREST) | cv2.WARP_INVERSE_MAP
-    return cv2.warpAffine(image, _cv_matrix(dst_to_src), (shape[1], shape[0]), flags=flags, borderValue=0.0)
+    out = cv2.warpAffine(image, _cv_matrix(dst_to_src), (shape[1], shape[0]), flags=flags, borderValue=0.0)
+    return np.asarray(out, dtype=np.float32)
 
 
 def _downsample(image: NDArray[np.float32], factor: int) -> NDArray[np.float32]:
@@ -410,7 +453,8 @@ def _downsample(image: NDArray[np.float32], factor: int) -> NDArray[np.float32]:
         return image
     h, w = image.shape
     padded = cv2.copyMakeBorder(image, 0, -h % factor, 0, -w % factor, cv2.BORDER_CONSTANT, value=0.0)
-    return cv2.resize(padded, (padded.shape[1] // factor, padded.shape[0] // factor), interpolation=cv2.INTER_AREA)
+    size = (padded.shape[1] // factor, padded.shape[0] // factor)
+    return np.asarray(cv2.resize(padded, size, interpolation=cv2.INTER_AREA), dtype=np.float32)
 
 
 class _Pyramid:
@@ -421,16 +465,17 @@ class _Pyramid:
         if scale != 1.0:
             shape = (math.ceil(free.shape[0] * scale), math.ceil(free.shape[1] * scale))
             if scale < 1.0:  # against aliasing when the new grid is finer
-                free = cv2.GaussianBlur(free, (0, 0), 0.5 / scale)
+                free = np.asarray(cv2.GaussianBlur(free, (0, 0), 0.5 / scale), dtype=np.float32)
             inverse = np.array([[1 / scale, 0.0, 0.0], [0.0, 1 / scale, 0.0]])
             free = _warp(free, inverse, shape, linear=True)
             known = _warp(known, inverse, shape, linear=False)
         self.levels: dict[int, tuple[NDArray[np.float32], NDArray[np.float32]]] = {1: (free, known)}
 
     def at(self, factor: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        """The level ``factor`` (a power of two) times coarser, each built from the one below."""
         if factor not in self.levels:
-            free, known = self.levels[1]
-            self.levels[factor] = (_downsample(free, factor), _downsample(known, factor))
+            free, known = self.at(factor // 2)
+            self.levels[factor] = (_downsample(free, 2), _downsample(known, 2))
         return self.levels[factor]
 
     @property
@@ -439,7 +484,8 @@ class _Pyramid:
 
 
 def _level(side: int, target: int) -> int:
-    return max(1, math.ceil(side / target))
+    """The power-of-two reduction that brings ``side`` to at most ``target``."""
+    return 1 << max(0, math.ceil(math.log2(side / target)))
 
 
 def _orientation_histogram(free: NDArray[np.float32], known: NDArray[np.float32]) -> NDArray[np.float64]:
@@ -451,10 +497,10 @@ def _orientation_histogram(free: NDArray[np.float32], known: NDArray[np.float32]
     unknown_near = cv2.dilate((known < 0.5).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     weight = np.hypot(gx, gy)
     weight[unknown_near] = 0.0
-    angle = np.degrees(np.arctan2(gy, gx)) % 360.0
     keep = weight > 1e-3
-    hist, _ = np.histogram(angle[keep], bins=360, range=(0.0, 360.0), weights=weight[keep])
-    return hist
+    angle = np.degrees(np.arctan2(gy[keep], gx[keep]))
+    bins = np.floor(angle).astype(np.intp) % 360
+    return np.bincount(bins, weights=weight[keep], minlength=360).astype(np.float64)
 
 
 def _rotation_candidates(h_cur: NDArray[np.float64], h_new: NDArray[np.float64]) -> list[float]:
@@ -481,39 +527,48 @@ def _rotation(deg: float) -> NDArray[np.float64]:
     return np.array([[c, -s], [s, c]])
 
 
-def _shifts(
-    cur: NDArray[np.float32], new: NDArray[np.float32], deg: float
-) -> list[NDArray[np.float64]]:
-    """Affines (new -> current, one level's cells) with rotation ``deg`` at the phase correlation peaks."""
-    rot = _rotation(deg)
-    h, w = new.shape
-    corners = np.array([[0, 0], [w, 0], [0, h], [w, h]], np.float64) @ rot.T
-    lo = corners.min(axis=0)
-    size = np.ceil(corners.max(axis=0) - lo).astype(int) + 1
-    canvas = (
-        cv2.getOptimalDFTSize(int(size[1]) + cur.shape[0]),
-        cv2.getOptimalDFTSize(int(size[0]) + cur.shape[1]),
-    )
-    to_canvas = np.column_stack([rot, -lo])  # new -> rotated canvas
-    rotated = _warp(new, np.linalg.inv(_homogeneous(to_canvas))[:2], canvas, linear=True)
-    padded = np.zeros(canvas, np.float32)
-    padded[: cur.shape[0], : cur.shape[1]] = cur
-    out = []
-    for dx, dy in _phase_peaks(padded, rotated):
-        # a circular shift: take the representative that keeps the two images overlapping
-        dx = dx - canvas[1] if dx > cur.shape[1] else dx
-        dy = dy - canvas[0] if dy > cur.shape[0] else dy
-        affine = to_canvas.copy()
-        affine[:, 2] += (dx, dy)
-        out.append(affine)
-    return out
+class _PhaseCorrelation:
+    """Phase correlation of the current level image with turned copies of the new one (one canvas, one FFT
+    of the current image for every rotation)."""
+
+    def __init__(self, cur: NDArray[np.float32], new: NDArray[np.float32]) -> None:
+        diagonal = math.ceil(math.hypot(*new.shape)) + 1
+        self.canvas = (
+            cv2.getOptimalDFTSize(cur.shape[0] + diagonal),
+            cv2.getOptimalDFTSize(cur.shape[1] + diagonal),
+        )
+        padded = np.zeros(self.canvas, np.float32)
+        padded[: cur.shape[0], : cur.shape[1]] = cur
+        self.cur_shape = cur.shape
+        self.cur_spectrum = np.fft.rfft2(padded)
+        self.new = new
+
+    def shifts(self, deg: float) -> list[NDArray[np.float64]]:
+        """Affines (new -> current, this level's cells) turned by ``deg`` at the strongest correlation peaks."""
+        rot = _rotation(deg)
+        h, w = self.new.shape
+        lo = (np.array([[0, 0], [w, 0], [0, h], [w, h]], np.float64) @ rot.T).min(axis=0)
+        to_canvas = np.column_stack([rot, -lo])  # new -> turned, in the canvas
+        turned = _warp(self.new, _inverse(to_canvas), self.canvas, linear=True)
+        out = []
+        for dx, dy in _phase_peaks(self.cur_spectrum, turned):
+            # a circular shift: take the representative that keeps the two images overlapping
+            dx = dx - self.canvas[1] if dx > self.cur_shape[1] else dx
+            dy = dy - self.canvas[0] if dy > self.cur_shape[0] else dy
+            affine = to_canvas.copy()
+            affine[:, 2] += (dx, dy)
+            out.append(affine)
+        return out
 
 
-def _phase_peaks(fixed: NDArray[np.float32], moving: NDArray[np.float32]) -> list[tuple[float, float]]:
-    """The strongest shifts ``d`` with ``fixed(x) ~ moving(x - d)`` by phase correlation, sub-cell."""
-    cross = np.fft.rfft2(fixed) * np.conj(np.fft.rfft2(moving))
+def _phase_peaks(fixed: NDArray[np.complex128], moving: NDArray[np.float32]) -> list[tuple[float, float]]:
+    """The strongest shifts ``d`` with ``fixed(x) ~ moving(x - d)`` by phase correlation, sub-cell.
+
+    ``fixed`` is given as its ``rfft2`` spectrum.
+    """
+    cross = fixed * np.conj(np.fft.rfft2(moving))
     cross /= np.abs(cross) + 1e-9
-    corr = np.fft.irfft2(cross, s=fixed.shape).astype(np.float32)
+    corr = np.fft.irfft2(cross, s=moving.shape).astype(np.float32)
     peaks = (corr == cv2.dilate(corr, np.ones((5, 5), np.uint8))) & (corr > 0)
     rows, cols = np.nonzero(peaks)
     order = np.argsort(-corr[rows, cols])[:_N_SHIFTS]
@@ -566,7 +621,10 @@ def _refine_ecc(
     criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-5)
     template = cur[0] + 0.5 * (1.0 - cur[1])
     try:
-        _, warp = cv2.findTransformECC(template, image, warp, cv2.MOTION_EUCLIDEAN, criteria, None, 5)
+        # no masks: unknown cells are a grey level of their own (the stubs lack this overload)
+        _, warp = cv2.findTransformECC(  # type: ignore[call-overload]
+            template, image, warp, cv2.MOTION_EUCLIDEAN, criteria, None, 5
+        )
     except cv2.error:  # no convergence (too little texture in the overlap): keep the estimate
         return affine
     refined = np.linalg.inv(_homogeneous(_grid_matrix(warp.astype(np.float64))))
@@ -587,14 +645,17 @@ def _estimate(
     cur_h = _Masks(cur_p.at(f_hist)[0] > 0.5, cur_p.at(f_hist)[1] > 0.5)
     new_h = _Masks(new_p.at(f_hist)[0] > 0.5, new_p.at(f_hist)[1] > 0.5)
     tol_hist = max(1.0, tol_px / f_hist)
-    hypotheses = [a for deg in _rotation_candidates(h_cur, h_new) for a in _shifts(cur_c[0], new_c[0], deg)]
+    correlation = _PhaseCorrelation(cur_c[0], new_c[0])
+    hypotheses = [a for deg in _rotation_candidates(h_cur, h_new) for a in correlation.shifts(deg)]
     # ranked with the tolerance of a coarse cell: that is how far off an unrefined hypothesis is
     tol_rank = max(tol_hist, f_coarse / f_hist)
-    support = [_fit(cur_h, new_h, _scaled(a, f_coarse / f_hist), tol_rank).agreeing for a in hypotheses]
+    if not hypotheses:  # flat images: nothing for phase correlation to lock on
+        raise RegistrationError("the maps have no structure in common to align them by")
+    support = [_support(cur_h, new_h, _scaled(a, f_coarse / f_hist), tol_rank) for a in hypotheses]
     # the strongest few, each refined on the coarse level, compete again (symmetric floors
     # give several hypotheses of about the same support before refinement)
     finalists = [_refine_ecc(cur_c, new_c, hypotheses[i]) for i in np.argsort(support)[::-1][:_N_FINALISTS]]
-    support = [_fit(cur_h, new_h, _scaled(a, f_coarse / f_hist), tol_hist).agreeing for a in finalists]
+    support = [_support(cur_h, new_h, _scaled(a, f_coarse / f_hist), tol_hist) for a in finalists]
     affine, factor = finalists[int(np.argmax(support))], f_coarse
     f_last = _level(side, _FINEST_ECC_SIDE)
     while factor > f_last:

@@ -37,10 +37,12 @@ from numpy.typing import NDArray
 
 from segmentation import FREE, OCCUPIED, UNKNOWN, OccupancyGrid, RegistrationError, load_map, segment
 from segmentation.registration import register
+from segmentation.versions import VersionPlan, carry_over_version, warp_labels
 
 from .benchmark import find_maps, load_benchmark_image
+from .carryover import Region
 
-__all__ = ["Scan", "simulate_scan", "main"]
+__all__ = ["Scan", "simulate_scan", "grown_map", "CaseResult", "run_case", "main"]
 
 SAMPLES = Path(__file__).resolve().parent / "samples"
 DEFAULT_IPA = Path("../shared/datasets/ipa")
@@ -63,7 +65,9 @@ def _rotation(deg: float) -> NDArray[np.float64]:
     return np.array([[c, -s], [s, c]])
 
 
-def _add_clutter(occ: NDArray[np.float32], free: NDArray[np.bool_], resolution: float, rng: np.random.Generator) -> None:
+def _add_clutter(
+    occ: NDArray[np.float32], free: NDArray[np.bool_], resolution: float, rng: np.random.Generator
+) -> None:
     """Boxes of 0.2-0.6 m, one per 25 m2 of free space, each 0.3 m clear of walls."""
     n = max(3, int(free.sum() * resolution**2 / 25.0))
     margin = max(1, round(0.3 / resolution))
@@ -82,7 +86,12 @@ def _add_clutter(occ: NDArray[np.float32], free: NDArray[np.bool_], resolution: 
 
 
 def simulate_scan(
-    old: OccupancyGrid, *, rotation_deg: float, scale: float = 1.0, crop: float = CROP, rng: np.random.Generator
+    old: OccupancyGrid,
+    *,
+    rotation_deg: float,
+    scale: float = 1.0,
+    crop: float = CROP,
+    rng: np.random.Generator,
 ) -> Scan:
     """A new scan of the floor of ``old``, in a frame of its own.
 
@@ -107,8 +116,15 @@ def simulate_scan(
     known = (old.cells != UNKNOWN).astype(np.float32)
     _add_clutter(occ, old.free, old.resolution, rng)
     rows, cols = np.nonzero(known)
-    corners = np.array([[cols.min(), rows.min()], [cols.max() + 1, rows.min()],
-                        [cols.min(), rows.max() + 1], [cols.max() + 1, rows.max() + 1]], np.float64)
+    corners = np.array(
+        [
+            [cols.min(), rows.min()],
+            [cols.max() + 1, rows.min()],
+            [cols.min(), rows.max() + 1],
+            [cols.max() + 1, rows.max() + 1],
+        ],
+        np.float64,
+    )
     linear = _rotation(rotation_deg) * scale  # new cells -> old cells
     in_new = corners @ np.linalg.inv(linear).T
     lo, hi = in_new.min(axis=0), in_new.max(axis=0)
@@ -117,11 +133,11 @@ def simulate_scan(
     truth = np.column_stack([linear, linear @ start])
     shape = (math.ceil(size[1]), math.ceil(size[0]))
     if scale > 1.0:  # a coarser scan averages the cells it covers
-        occ = cv2.GaussianBlur(occ, (0, 0), 0.5 * scale)
+        occ = np.asarray(cv2.GaussianBlur(occ, (0, 0), 0.5 * scale), dtype=np.float32)
     m = truth.copy()
     m[:, 2] = m[:, :2] @ (0.5, 0.5) + m[:, 2] - 0.5  # OpenCV puts cell centres at integers
     flags = cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP
-    new_occ = cv2.warpAffine(occ, m, (shape[1], shape[0]), flags=flags, borderValue=0.5)
+    new_occ = np.asarray(cv2.warpAffine(occ, m, (shape[1], shape[0]), flags=flags, borderValue=0.5))
     new_known = cv2.warpAffine(known, m, (shape[1], shape[0]), flags=flags, borderValue=0.0) > 0.5
     new_occ = new_occ + rng.normal(0.0, 0.05, new_occ.shape).astype(np.float32)
     free = new_known & (new_occ <= FREE_THRESH)
@@ -133,3 +149,285 @@ def simulate_scan(
     origin = (float(rng.uniform(-20, 20)), float(rng.uniform(-20, 20)), 0.0)
     grid = OccupancyGrid(cells, old.resolution * scale, origin)
     return Scan(grid, truth, rotation_deg, scale)
+
+
+def _noise_specks(cells: NDArray[np.int8], rng: np.random.Generator) -> NDArray[np.int8]:
+    """False hits (0.2 % of free cells) and unknown specks (0.1 %), as a laser leaves them."""
+    out = cells.copy()
+    free = cells == FREE
+    out[free & (rng.random(free.shape) < 0.002)] = OCCUPIED
+    out[free & (rng.random(free.shape) < 0.001)] = UNKNOWN
+    return out
+
+
+def grown_map(
+    grid: OccupancyGrid, *, crop: float = CROP, rng: np.random.Generator
+) -> tuple[OccupancyGrid, Scan]:
+    """A map that only grew: the old map is a crop of ``grid`` (same frame), the new one all of it.
+
+    Returns the old map and the new one as a :class:`Scan` (``truth`` maps its cells to the
+    old map's cells: a shift by the crop offset).
+    """
+    h, w = grid.shape
+    ch, cw = round(crop * h), round(crop * w)
+    r0, c0 = int(rng.integers(0, h - ch + 1)), int(rng.integers(0, w - cw + 1))
+    ox, oy = (float(v) for v in grid.grid_to_map(np.array([c0, r0], np.float64)))
+    old = OccupancyGrid(grid.cells[r0 : r0 + ch, c0 : c0 + cw], grid.resolution, (ox, oy, grid.origin[2]))
+    new = OccupancyGrid(_noise_specks(grid.cells, rng), grid.resolution, grid.origin)
+    truth = np.array([[1.0, 0.0, -c0], [0.0, 1.0, -r0]])
+    return old, Scan(new, truth, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One simulated version: what registration and carry-over got right."""
+
+    map: str
+    case: str
+    rotation_deg: float
+    scale: float
+    fit: float
+    same_frame: bool
+    error_px: float
+    error_deg: float
+    named_share: float
+    kept: int
+    moved: int
+    dropped: int
+    new: int
+    ids_unchanged: tuple[int, int]  # (rooms that kept their id, rooms untouched by the crop)
+    register_s: float
+    carry_s: float
+
+
+def transform_error(
+    estimate: NDArray[np.float64], truth: NDArray[np.float64], grid: OccupancyGrid
+) -> tuple[float, float]:
+    """Largest displacement (current cells) over the free cells of ``grid``, and the rotation error (degrees)."""
+    rows, cols = np.nonzero(grid.free)
+    x, y = cols + 0.5, rows + 0.5
+    d = estimate - truth
+    dx = d[0, 0] * x + d[0, 1] * y + d[0, 2]
+    dy = d[1, 0] * x + d[1, 1] * y + d[1, 2]
+    turn = math.atan2(estimate[1, 0], estimate[0, 0]) - math.atan2(truth[1, 0], truth[0, 0])
+    return float(np.hypot(dx, dy).max()) if len(x) else 0.0, abs(
+        math.degrees(math.remainder(turn, 2 * math.pi))
+    )
+
+
+def named_share(
+    old_labels: NDArray[np.int32], new_labels: NDArray[np.int32], plan: VersionPlan, scan: Scan
+) -> float:
+    """Share of the scan's free cells on a named old room whose new region carries that room's name."""
+    truly = warp_labels(old_labels, scan.truth, scan.grid.shape)
+    on_room = scan.grid.free & (truly > 0)
+    carries = np.zeros(int(new_labels.max()) + 1, np.int64)
+    for r in plan.regions:
+        if r.name is not None:
+            carries[r.label] = int(r.name.removeprefix("room "))
+    right = carries[new_labels] == truly
+    return float(right[on_room].mean()) if on_room.any() else 1.0
+
+
+def _untouched_rooms(old_labels: NDArray[np.int32]) -> set[int]:
+    """Labels of the old map whose cells stay clear of its border (rooms the crop did not cut)."""
+    border = np.zeros(old_labels.shape, bool)
+    border[:2], border[-2:], border[:, :2], border[:, -2:] = True, True, True, True
+    return set(np.unique(old_labels)) - set(np.unique(old_labels[border])) - {0}
+
+
+def run_case(name: str, case: str, old: OccupancyGrid, scan: Scan) -> CaseResult:
+    """Segment both versions, register, carry the names of every old region over, and score."""
+    old_seg, new_seg = segment(old), segment(scan.grid)
+    regions = [Region(label + 100, label, f"room {label}") for label in range(1, old_seg.n_regions + 1)]
+    t0 = time.perf_counter()
+    reg = register(old, scan.grid)
+    t1 = time.perf_counter()
+    plan = carry_over_version(
+        regions, old_seg.label_raster, new_seg.label_raster, reg, next_region_id=old_seg.n_regions + 101
+    )
+    t2 = time.perf_counter()
+    err_px, err_deg = transform_error(reg.grid_affine, scan.truth, scan.grid)
+    untouched = _untouched_rooms(old_seg.label_raster) if case == "grown" else set()
+    kept_ids = {r.region_id - 100 for r in plan.regions} & untouched
+    return CaseResult(
+        name,
+        case,
+        scan.rotation_deg,
+        scan.scale,
+        reg.fit.score,
+        reg.same_frame,
+        err_px,
+        err_deg,
+        named_share(old_seg.label_raster, new_seg.label_raster, plan, scan),
+        len(plan.kept),
+        len(plan.moved),
+        len(plan.dropped),
+        len(plan.new),
+        (len(kept_ids), len(untouched)),
+        t1 - t0,
+        t2 - t1,
+    )
+
+
+def _maps(ipa: Path | None) -> list[tuple[str, OccupancyGrid]]:
+    out = [(p.stem, load_map(p)) for p in sorted(SAMPLES.glob("*.yaml"))]
+    if ipa is not None:
+        out += [(m.name, load_benchmark_image(m.path)) for m in find_maps(ipa, variants=("plain",))]
+    return out
+
+
+def _row(r: CaseResult) -> str:
+    ids = f"{r.ids_unchanged[0]}/{r.ids_unchanged[1]}" if r.case == "grown" else "-"
+    return (
+        f"{r.map:18s} {r.case:7s} {r.rotation_deg:6.1f} {r.scale:5.2f} {r.fit:5.2f} {'yes' if r.same_frame else 'no':>5s}"
+        f" {r.error_px:7.2f} {r.error_deg:7.3f} {100 * r.named_share:6.1f}"
+        f" {r.kept:4d} {r.moved:5d} {r.dropped:7d} {r.new:4d} {ids:>7s} {r.register_s:6.2f} {r.carry_s:6.2f}"
+    )
+
+
+HEADER = (
+    f"{'map':18s} {'case':7s} {'rot':>6s} {'scale':>5s} {'fit':>5s} {'same':>5s} {'err px':>7s} {'err deg':>7s}"
+    f" {'named%':>6s} {'kept':>4s} {'moved':>5s} {'dropped':>7s} {'new':>4s} {'ids':>7s} {'reg s':>6s} {'carry s':>6s}"
+)
+
+
+def wrong_floors(
+    maps: list[tuple[str, OccupancyGrid]], *, rng: np.random.Generator
+) -> tuple[int, int, float]:
+    """Each map's scan registered to the next two maps: (refused, tried, the best fit among them)."""
+    refused = tried = 0
+    best = 0.0
+    for i, (_, grid) in enumerate(maps):
+        scan = simulate_scan(grid, rotation_deg=float(rng.uniform(0, 180)), rng=rng)
+        for k in (1, 2):
+            other = maps[(i + k) % len(maps)][1]
+            tried += 1
+            try:
+                best = max(best, register(other, scan.grid).fit.score)
+            except RegistrationError:
+                refused += 1
+                best = max(best, register(other, scan.grid, min_fit=0.0, min_overlap=0.0).fit.score)
+    return refused, tried, best
+
+
+def large_map_time(
+    maps: list[tuple[str, OccupancyGrid]], *, side: int, repeats: int, rng: np.random.Generator
+) -> str:
+    """Best-of-``repeats`` seconds of a version on a ``side`` x ``side`` map: segment, register, carry over."""
+    name, grid = max(maps, key=lambda m: min(m[1].shape))
+    if min(grid.shape) < side:
+        return f"no map of {side} x {side} cells or more"
+    r0, c0 = (grid.height - side) // 2, (grid.width - side) // 2
+    big = OccupancyGrid(grid.cells[r0 : r0 + side, c0 : c0 + side], grid.resolution, grid.origin)
+    old_seg = segment(big)
+    regions = [Region(label, label, f"room {label}") for label in range(1, old_seg.n_regions + 1)]
+    scan = simulate_scan(big, rotation_deg=float(rng.uniform(0, 180)), crop=1.0, rng=rng)
+    best = {"segment": math.inf, "register": math.inf, "carry": math.inf}
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        new_seg = segment(scan.grid)
+        t1 = time.perf_counter()
+        reg = register(big, scan.grid)
+        t2 = time.perf_counter()
+        carry_over_version(regions, old_seg.label_raster, new_seg.label_raster, reg, next_region_id=10_000)
+        t3 = time.perf_counter()
+        for key, dt in (("segment", t1 - t0), ("register", t2 - t1), ("carry", t3 - t2)):
+            best[key] = min(best[key], dt)
+    total = sum(best.values())
+    return (
+        f"{name} centre {side} x {side} (scan {scan.grid.width} x {scan.grid.height}), best of {repeats}: "
+        f"segment {best['segment']:.2f} s + register {best['register']:.2f} s + carry over {best['carry']:.2f} s "
+        f"= {total:.2f} s"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m service.versions_bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ap.add_argument(
+        "ipa_dir", nargs="?", default=str(DEFAULT_IPA), help="benchmark maps (default %(default)s)"
+    )
+    ap.add_argument("--cases", type=int, default=4, help="turned scans per map (default %(default)s)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeats", type=int, default=3, help="timing runs on the large map (best of)")
+    args = ap.parse_args(argv)
+    ipa = Path(args.ipa_dir)
+    if not ipa.is_dir():
+        print(f"{ipa}: no such folder; sample maps only", file=sys.stderr)
+    maps = _maps(ipa if ipa.is_dir() else None)
+    rng = np.random.default_rng(args.seed)
+    scales = (1.0, 1.25, 1.0, 0.8)
+    print(HEADER)
+    results: list[CaseResult] = []
+    for name, grid in maps:
+        for k in range(args.cases):
+            scan = simulate_scan(grid, rotation_deg=float(rng.uniform(0, 180)), scale=scales[k % 4], rng=rng)
+            results.append(_run(name, "turned", grid, scan))
+        old, scan = grown_map(grid, rng=rng)
+        results.append(_run(name, "grown", old, scan))
+    _summary(results)
+    refused, tried, best = wrong_floors(maps, rng=rng)
+    print(f"different floors refused: {refused}/{tried} (best fit among them {best:.2f})")
+    print("large map: " + large_map_time(maps, side=2000, repeats=args.repeats, rng=rng))
+    return 0
+
+
+def _run(name: str, case: str, old: OccupancyGrid, scan: Scan) -> CaseResult:
+    try:
+        r = run_case(name, case, old, scan)
+    except RegistrationError as err:
+        print(f"{name:18s} {case:7s} {scan.rotation_deg:6.1f} {scan.scale:5.2f} REFUSED: {err}", flush=True)
+        return CaseResult(
+            name,
+            case,
+            scan.rotation_deg,
+            scan.scale,
+            0.0,
+            False,
+            math.inf,
+            math.inf,
+            0.0,
+            0,
+            0,
+            0,
+            0,
+            (0, 0),
+            0.0,
+            0.0,
+        )
+    print(_row(r), flush=True)
+    return r
+
+
+def _summary(results: list[CaseResult]) -> None:
+    turned = [r for r in results if r.case == "turned"]
+    grown = [r for r in results if r.case == "grown"]
+    shares = [r.named_share for r in results]
+    print()
+    print(
+        f"named area on the right room: mean {100 * statistics.mean(shares):.1f} %, "
+        f"min {100 * min(shares):.1f} %, cases >= 95 %: {sum(s >= 0.95 for s in shares)}/{len(shares)}"
+    )
+    err_px = [r.error_px for r in turned]
+    err_deg = [r.error_deg for r in turned]
+    print(
+        f"transform error over {len(turned)} turned scans: median {statistics.median(err_px):.2f} px, "
+        f"max {max(err_px):.2f} px; median {statistics.median(err_deg):.3f} deg, max {max(err_deg):.3f} deg; "
+        f"under 2 px and 0.5 deg: {sum(p < 2 and d < 0.5 for p, d in zip(err_px, err_deg, strict=True))}/{len(turned)}"
+    )
+    kept = sum(r.ids_unchanged[0] for r in grown)
+    untouched = sum(r.ids_unchanged[1] for r in grown)
+    print(
+        f"grown maps: same frame {sum(r.same_frame for r in grown)}/{len(grown)}; "
+        f"rooms the crop did not cut that kept their id: {kept}/{untouched}"
+    )
+    reg = [r.register_s for r in results if r.fit > 0]
+    print(f"register: median {statistics.median(reg):.2f} s, max {max(reg):.2f} s (wall clock, busy machine)")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
