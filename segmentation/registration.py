@@ -46,7 +46,7 @@ __all__ = [
     "map_transform",
 ]
 
-MIN_FIT = 0.5  # wall agreement below which two grids are taken to show different floors
+MIN_FIT = 0.7  # wall agreement (beyond chance) below which two grids are taken to show different floors
 TOLERANCE_M = 0.1  # a wall cell agrees when a wall of the other map is this close
 MIN_OVERLAP = 0.2  # share of the smaller map's free cells that must fall on the other map
 SAME_FRAME_FIT = 0.8  # the frames agree without a search when their own placement fits this well
@@ -544,7 +544,7 @@ class _PhaseCorrelation:
         self.new = new
 
     def shifts(self, deg: float) -> list[NDArray[np.float64]]:
-        """Affines (new -> current, this level's cells) turned by ``deg`` at the strongest correlation peaks."""
+        """Affines (new -> current, this level's cells) turned by ``deg``, at the strongest peaks."""
         rot = _rotation(deg)
         h, w = self.new.shape
         lo = (np.array([[0, 0], [w, 0], [0, h], [w, h]], np.float64) @ rot.T).min(axis=0)

@@ -36,13 +36,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from segmentation import FREE, OCCUPIED, UNKNOWN, OccupancyGrid, RegistrationError, load_map, segment
-from segmentation.registration import register
-from segmentation.versions import VersionPlan, carry_over_version, warp_labels
+from segmentation.registration import MIN_FIT, register
+from segmentation.versions import ABSORB_SHARE, VersionPlan, carry_over_version, warp_labels
 
 from .benchmark import find_maps, load_benchmark_image
 from .carryover import Region
 
-__all__ = ["Scan", "simulate_scan", "grown_map", "CaseResult", "run_case", "main"]
+__all__ = [
+    "Scan",
+    "simulate_scan",
+    "grown_map",
+    "CaseResult",
+    "run_case",
+    "transform_error",
+    "named_share",
+    "main",
+]
 
 SAMPLES = Path(__file__).resolve().parent / "samples"
 DEFAULT_IPA = Path("../shared/datasets/ipa")
@@ -191,10 +200,7 @@ class CaseResult:
     error_px: float
     error_deg: float
     named_share: float
-    kept: int
-    moved: int
-    dropped: int
-    new: int
+    counts: tuple[int, int, int, int, int]  # kept, moved, dropped, new, absorbed
     ids_unchanged: tuple[int, int]  # (rooms that kept their id, rooms untouched by the crop)
     register_s: float
     carry_s: float
@@ -203,16 +209,15 @@ class CaseResult:
 def transform_error(
     estimate: NDArray[np.float64], truth: NDArray[np.float64], grid: OccupancyGrid
 ) -> tuple[float, float]:
-    """Largest displacement (current cells) over the free cells of ``grid``, and the rotation error (degrees)."""
+    """Largest displacement (current cells) over the free cells of ``grid``; the rotation error (degrees)."""
     rows, cols = np.nonzero(grid.free)
     x, y = cols + 0.5, rows + 0.5
     d = estimate - truth
     dx = d[0, 0] * x + d[0, 1] * y + d[0, 2]
     dy = d[1, 0] * x + d[1, 1] * y + d[1, 2]
     turn = math.atan2(estimate[1, 0], estimate[0, 0]) - math.atan2(truth[1, 0], truth[0, 0])
-    return float(np.hypot(dx, dy).max()) if len(x) else 0.0, abs(
-        math.degrees(math.remainder(turn, 2 * math.pi))
-    )
+    shift = float(np.hypot(dx, dy).max()) if len(x) else 0.0
+    return shift, abs(math.degrees(math.remainder(turn, 2 * math.pi)))
 
 
 def named_share(
@@ -221,11 +226,12 @@ def named_share(
     """Share of the scan's free cells on a named old room whose new region carries that room's name."""
     truly = warp_labels(old_labels, scan.truth, scan.grid.shape)
     on_room = scan.grid.free & (truly > 0)
-    carries = np.zeros(int(new_labels.max()) + 1, np.int64)
+    labels = plan.relabel[new_labels]
+    carries = np.zeros(int(plan.relabel.max()) + 1, np.int64)
     for r in plan.regions:
         if r.name is not None:
             carries[r.label] = int(r.name.removeprefix("room "))
-    right = carries[new_labels] == truly
+    right = carries[labels] == truly
     return float(right[on_room].mean()) if on_room.any() else 1.0
 
 
@@ -233,10 +239,12 @@ def _untouched_rooms(old_labels: NDArray[np.int32]) -> set[int]:
     """Labels of the old map whose cells stay clear of its border (rooms the crop did not cut)."""
     border = np.zeros(old_labels.shape, bool)
     border[:2], border[-2:], border[:, :2], border[:, -2:] = True, True, True, True
-    return set(np.unique(old_labels)) - set(np.unique(old_labels[border])) - {0}
+    return {int(v) for v in np.unique(old_labels)} - {int(v) for v in np.unique(old_labels[border])} - {0}
 
 
-def run_case(name: str, case: str, old: OccupancyGrid, scan: Scan) -> CaseResult:
+def run_case(
+    name: str, case: str, old: OccupancyGrid, scan: Scan, *, absorb_share: float | None
+) -> CaseResult:
     """Segment both versions, register, carry the names of every old region over, and score."""
     old_seg, new_seg = segment(old), segment(scan.grid)
     regions = [Region(label + 100, label, f"room {label}") for label in range(1, old_seg.n_regions + 1)]
@@ -244,30 +252,23 @@ def run_case(name: str, case: str, old: OccupancyGrid, scan: Scan) -> CaseResult
     reg = register(old, scan.grid)
     t1 = time.perf_counter()
     plan = carry_over_version(
-        regions, old_seg.label_raster, new_seg.label_raster, reg, next_region_id=old_seg.n_regions + 101
+        regions,
+        old_seg.label_raster,
+        new_seg.label_raster,
+        reg,
+        next_region_id=old_seg.n_regions + 101,
+        absorb_share=absorb_share,
     )
     t2 = time.perf_counter()
     err_px, err_deg = transform_error(reg.grid_affine, scan.truth, scan.grid)
     untouched = _untouched_rooms(old_seg.label_raster) if case == "grown" else set()
     kept_ids = {r.region_id - 100 for r in plan.regions} & untouched
+    counts = (len(plan.kept), len(plan.moved), len(plan.dropped), len(plan.new), len(plan.absorbed))
+    share = named_share(old_seg.label_raster, new_seg.label_raster, plan, scan)
     return CaseResult(
-        name,
-        case,
-        scan.rotation_deg,
-        scan.scale,
-        reg.fit.score,
-        reg.same_frame,
-        err_px,
-        err_deg,
-        named_share(old_seg.label_raster, new_seg.label_raster, plan, scan),
-        len(plan.kept),
-        len(plan.moved),
-        len(plan.dropped),
-        len(plan.new),
-        (len(kept_ids), len(untouched)),
-        t1 - t0,
-        t2 - t1,
-    )
+        name, case, scan.rotation_deg, scan.scale, reg.fit.score, reg.same_frame, err_px, err_deg, share,
+        counts, (len(kept_ids), len(untouched)), t1 - t0, t2 - t1,
+    )  # fmt: skip
 
 
 def _maps(ipa: Path | None) -> list[tuple[str, OccupancyGrid]]:
@@ -277,31 +278,41 @@ def _maps(ipa: Path | None) -> list[tuple[str, OccupancyGrid]]:
     return out
 
 
+COLUMNS = (  # (title, width)
+    ("map", 17), ("case", 6), ("rot", 5), ("scale", 5), ("fit", 4), ("same", 4), ("err px", 6),
+    ("err deg", 7), ("named%", 6), ("kept", 4), ("moved", 5), ("dropped", 7), ("new", 3),
+    ("absorbed", 8), ("ids", 5), ("reg s", 5), ("carry s", 7),
+)  # fmt: skip
+HEADER = " ".join(f"{t:<{w}s}" if i < 2 else f"{t:>{w}s}" for i, (t, w) in enumerate(COLUMNS))
+
+
 def _row(r: CaseResult) -> str:
     ids = f"{r.ids_unchanged[0]}/{r.ids_unchanged[1]}" if r.case == "grown" else "-"
-    return (
-        f"{r.map:18s} {r.case:7s} {r.rotation_deg:6.1f} {r.scale:5.2f} {r.fit:5.2f} {'yes' if r.same_frame else 'no':>5s}"
-        f" {r.error_px:7.2f} {r.error_deg:7.3f} {100 * r.named_share:6.1f}"
-        f" {r.kept:4d} {r.moved:5d} {r.dropped:7d} {r.new:4d} {ids:>7s} {r.register_s:6.2f} {r.carry_s:6.2f}"
+    cells = [
+        r.map, r.case, f"{r.rotation_deg:.1f}", f"{r.scale:.2f}", f"{r.fit:.2f}",
+        "yes" if r.same_frame else "no",
+        f"{r.error_px:.2f}", f"{r.error_deg:.3f}", f"{100 * r.named_share:.1f}", *map(str, r.counts), ids,
+        f"{r.register_s:.2f}", f"{r.carry_s:.2f}",
+    ]  # fmt: skip
+    return " ".join(
+        f"{c:<{w}s}" if i < 2 else f"{c:>{w}s}"
+        for i, (c, (_, w)) in enumerate(zip(cells, COLUMNS, strict=True))
     )
 
 
-HEADER = (
-    f"{'map':18s} {'case':7s} {'rot':>6s} {'scale':>5s} {'fit':>5s} {'same':>5s} {'err px':>7s} {'err deg':>7s}"
-    f" {'named%':>6s} {'kept':>4s} {'moved':>5s} {'dropped':>7s} {'new':>4s} {'ids':>7s} {'reg s':>6s} {'carry s':>6s}"
-)
+SAME_FLOOR = {frozenset({"floorplan", "floorplan_clutter"})}  # one building, with and without furniture
 
 
 def wrong_floors(
     maps: list[tuple[str, OccupancyGrid]], *, rng: np.random.Generator
 ) -> tuple[int, int, float]:
-    """Each map's scan registered to the next two maps: (refused, tried, the best fit among them)."""
+    """Each map's scan registered to two other floors: (refused, tried, the best fit among them)."""
     refused = tried = 0
     best = 0.0
-    for i, (_, grid) in enumerate(maps):
+    for i, (name, grid) in enumerate(maps):
         scan = simulate_scan(grid, rotation_deg=float(rng.uniform(0, 180)), rng=rng)
-        for k in (1, 2):
-            other = maps[(i + k) % len(maps)][1]
+        others = [m for m in maps[i + 1 :] + maps[:i] if frozenset({name, m[0]}) not in SAME_FLOOR][:2]
+        for _, other in others:
             tried += 1
             try:
                 best = max(best, register(other, scan.grid).fit.score)
@@ -314,7 +325,7 @@ def wrong_floors(
 def large_map_time(
     maps: list[tuple[str, OccupancyGrid]], *, side: int, repeats: int, rng: np.random.Generator
 ) -> str:
-    """Best-of-``repeats`` seconds of a version on a ``side`` x ``side`` map: segment, register, carry over."""
+    """Best-of-``repeats`` seconds of a version on a ``side`` x ``side`` map, stage by stage."""
     name, grid = max(maps, key=lambda m: min(m[1].shape))
     if min(grid.shape) < side:
         return f"no map of {side} x {side} cells or more"
@@ -323,23 +334,32 @@ def large_map_time(
     old_seg = segment(big)
     regions = [Region(label, label, f"room {label}") for label in range(1, old_seg.n_regions + 1)]
     scan = simulate_scan(big, rotation_deg=float(rng.uniform(0, 180)), crop=1.0, rng=rng)
-    best = {"segment": math.inf, "register": math.inf, "carry": math.inf}
+    best = {"segment": math.inf, "register": math.inf, "carry over": math.inf}
+    cpu = dict(best)
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        w0, c0_ = time.perf_counter(), time.process_time()
         new_seg = segment(scan.grid)
-        t1 = time.perf_counter()
+        w1, c1 = time.perf_counter(), time.process_time()
         reg = register(big, scan.grid)
-        t2 = time.perf_counter()
+        w2, c2 = time.perf_counter(), time.process_time()
         carry_over_version(regions, old_seg.label_raster, new_seg.label_raster, reg, next_region_id=10_000)
-        t3 = time.perf_counter()
-        for key, dt in (("segment", t1 - t0), ("register", t2 - t1), ("carry", t3 - t2)):
-            best[key] = min(best[key], dt)
-    total = sum(best.values())
+        w3, c3 = time.perf_counter(), time.process_time()
+        for key, wall, used in (("segment", w1 - w0, c1 - c0_), ("register", w2 - w1, c2 - c1),
+                                ("carry over", w3 - w2, c3 - c2)):  # fmt: skip
+            best[key], cpu[key] = min(best[key], wall), min(cpu[key], used)
+    parts = " + ".join(f"{k} {v:.2f}" for k, v in best.items())
+    cpu_parts = " + ".join(f"{k} {v:.2f}" for k, v in cpu.items())
     return (
-        f"{name} centre {side} x {side} (scan {scan.grid.width} x {scan.grid.height}), best of {repeats}: "
-        f"segment {best['segment']:.2f} s + register {best['register']:.2f} s + carry over {best['carry']:.2f} s "
-        f"= {total:.2f} s"
+        f"{name} centre {side} x {side}, the scan turned {scan.rotation_deg:.1f} deg ({scan.grid.width} x "
+        f"{scan.grid.height} cells), best of {repeats}:\n"
+        f"  wall clock: {parts} = {sum(best.values()):.2f} s "
+        f"(register + carry over {best['register'] + best['carry over']:.2f} s)\n"
+        f"  CPU time:   {cpu_parts} = {sum(cpu.values()):.2f} s"
     )
+
+
+def _absorb_share(text: str) -> float | None:
+    return None if text == "none" else float(text)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -352,8 +372,17 @@ def main(argv: list[str] | None = None) -> int:
         "ipa_dir", nargs="?", default=str(DEFAULT_IPA), help="benchmark maps (default %(default)s)"
     )
     ap.add_argument("--cases", type=int, default=4, help="turned scans per map (default %(default)s)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--repeats", type=int, default=3, help="timing runs on the large map (best of)")
+    ap.add_argument("--seed", type=int, default=0, help="of the simulation (default %(default)s)")
+    ap.add_argument(
+        "--repeats", type=int, default=3, help="timing runs on the large map, best of (default 3)"
+    )
+    ap.add_argument(
+        "--absorb-share",
+        type=_absorb_share,
+        default=ABSORB_SHARE,
+        help="share of a new region inside one old room above which it joins it, or 'none' "
+        "(default %(default)s)",
+    )
     args = ap.parse_args(argv)
     ipa = Path(args.ipa_dir)
     if not ipa.is_dir():
@@ -366,39 +395,28 @@ def main(argv: list[str] | None = None) -> int:
     for name, grid in maps:
         for k in range(args.cases):
             scan = simulate_scan(grid, rotation_deg=float(rng.uniform(0, 180)), scale=scales[k % 4], rng=rng)
-            results.append(_run(name, "turned", grid, scan))
+            results.append(_run(name, "turned", grid, scan, args.absorb_share))
         old, scan = grown_map(grid, rng=rng)
-        results.append(_run(name, "grown", old, scan))
+        results.append(_run(name, "grown", old, scan, args.absorb_share))
     _summary(results)
     refused, tried, best = wrong_floors(maps, rng=rng)
-    print(f"different floors refused: {refused}/{tried} (best fit among them {best:.2f})")
+    print(
+        f"different floors refused: {refused}/{tried} "
+        f"(best fit among them {best:.2f}, refused below {MIN_FIT})"
+    )
     print("large map: " + large_map_time(maps, side=2000, repeats=args.repeats, rng=rng))
     return 0
 
 
-def _run(name: str, case: str, old: OccupancyGrid, scan: Scan) -> CaseResult:
+def _run(name: str, case: str, old: OccupancyGrid, scan: Scan, absorb_share: float | None) -> CaseResult:
     try:
-        r = run_case(name, case, old, scan)
+        r = run_case(name, case, old, scan, absorb_share=absorb_share)
     except RegistrationError as err:
-        print(f"{name:18s} {case:7s} {scan.rotation_deg:6.1f} {scan.scale:5.2f} REFUSED: {err}", flush=True)
+        print(f"{name:17s} {case:6s} {scan.rotation_deg:5.1f} {scan.scale:5.2f} REFUSED: {err}", flush=True)
         return CaseResult(
-            name,
-            case,
-            scan.rotation_deg,
-            scan.scale,
-            0.0,
-            False,
-            math.inf,
-            math.inf,
-            0.0,
-            0,
-            0,
-            0,
-            0,
-            (0, 0),
-            0.0,
-            0.0,
-        )
+            name, case, scan.rotation_deg, scan.scale, 0.0, False, math.inf, math.inf, 0.0,
+            (0, 0, 0, 0, 0), (0, 0), 0.0, 0.0,
+        )  # fmt: skip
     print(_row(r), flush=True)
     return r
 
@@ -410,14 +428,15 @@ def _summary(results: list[CaseResult]) -> None:
     print()
     print(
         f"named area on the right room: mean {100 * statistics.mean(shares):.1f} %, "
-        f"min {100 * min(shares):.1f} %, cases >= 95 %: {sum(s >= 0.95 for s in shares)}/{len(shares)}"
+        f"min {100 * min(shares):.1f} %; cases >= 95 %: {sum(s >= 0.95 for s in shares)}/{len(shares)}"
     )
     err_px = [r.error_px for r in turned]
     err_deg = [r.error_deg for r in turned]
+    within = sum(p < 2 and d < 0.5 for p, d in zip(err_px, err_deg, strict=True))
     print(
         f"transform error over {len(turned)} turned scans: median {statistics.median(err_px):.2f} px, "
-        f"max {max(err_px):.2f} px; median {statistics.median(err_deg):.3f} deg, max {max(err_deg):.3f} deg; "
-        f"under 2 px and 0.5 deg: {sum(p < 2 and d < 0.5 for p, d in zip(err_px, err_deg, strict=True))}/{len(turned)}"
+        f"max {max(err_px):.2f} px; median {statistics.median(err_deg):.3f} deg, "
+        f"max {max(err_deg):.3f} deg; under 2 px and 0.5 deg: {within}/{len(turned)}"
     )
     kept = sum(r.ids_unchanged[0] for r in grown)
     untouched = sum(r.ids_unchanged[1] for r in grown)
@@ -425,8 +444,10 @@ def _summary(results: list[CaseResult]) -> None:
         f"grown maps: same frame {sum(r.same_frame for r in grown)}/{len(grown)}; "
         f"rooms the crop did not cut that kept their id: {kept}/{untouched}"
     )
+    fits = [r.fit for r in results if r.fit > 0]
     reg = [r.register_s for r in results if r.fit > 0]
-    print(f"register: median {statistics.median(reg):.2f} s, max {max(reg):.2f} s (wall clock, busy machine)")
+    print(f"fit of the right floor: min {min(fits):.2f}, median {statistics.median(fits):.2f}")
+    print(f"register: median {statistics.median(reg):.2f} s, max {max(reg):.2f} s (wall clock)")
 
 
 if __name__ == "__main__":

@@ -184,7 +184,7 @@ def test_round_trip_registrations_are_inverse():
 
 
 def test_a_different_floor_is_refused():
-    with pytest.raises(RegistrationError, match=r"wall agreement 0\.\d\d \(at least 0\.50 needed\)") as info:
+    with pytest.raises(RegistrationError, match=r"wall agreement 0\.\d\d \(at least 0\.70 needed\)") as info:
         register(grid(floor()), grid(other_floor()))
     assert isinstance(info.value, ValueError) and isinstance(info.value, RegionMapError)
 

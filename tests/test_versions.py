@@ -11,7 +11,7 @@ import pytest
 from segmentation import OccupancyGrid, ParameterError, RegistrationError, load_map, segment
 from segmentation.grid import FREE, OCCUPIED, UNKNOWN
 from segmentation.registration import Fit, Registration, RigidTransform
-from segmentation.versions import carry_over_version, new_version, warp_labels
+from segmentation.versions import carry_over_version, new_version, relabel_segmentation, warp_labels
 from service.carryover import Region
 
 SAMPLES = Path(__file__).resolve().parents[1] / "service" / "samples"
@@ -89,18 +89,86 @@ def test_a_room_gone_is_dropped_with_a_reason():
     ]
 
 
-def test_a_split_room_moves_the_name_to_the_larger_part():
+def test_a_split_room_moves_the_name_to_the_larger_part_when_pieces_stay_apart():
     current = np.array([[1, 1, 1, 1, 1, 1]])
     new = np.array([[1, 1, 2, 2, 2, 2]])
-    plan = carry_over_version([Region(5, 1, "hall")], current, new, registration(IDENTITY), next_region_id=6)
+    plan = carry_over_version(
+        [Region(5, 1, "hall")], current, new, registration(IDENTITY), next_region_id=6, absorb_share=None
+    )
     assert [(r.region_id, r.name) for r in plan.regions] == [(6, None), (5, "hall")]
     assert [r.region_id for r in plan.kept] == [5] and [r.region_id for r in plan.new] == [6]
+    assert plan.absorbed == () and plan.relabel.tolist() == [0, 1, 2]
+
+
+@pytest.mark.parametrize(
+    ("new", "absorbed", "regions"),
+    [
+        # the piece (label 1) lies wholly in the hall, next to the region that takes its name: it joins
+        ([[1, 1, 2, 2, 2, 2, 3, 3]], ((1, 1),), [(5, 1, "hall"), (6, 2, "office")]),
+        # the piece is not next to it (a wall cell between): it stays a new region, and the rest of
+        # the hall (half of it) takes the name under a fresh id
+        ([[1, 1, 0, 2, 2, 2, 3, 3]], (), [(7, 1, None), (8, 2, "hall"), (6, 3, "office")]),
+        # the piece is half hall, half office: not a piece of either
+        ([[1, 1, 1, 1, 1, 2, 2, 2]], (), [(5, 1, "hall"), (6, 2, "office")]),
+    ],
+)
+def test_pieces_of_a_split_room_join_it(new, absorbed, regions):
+    current = np.array([[1, 1, 1, 1, 1, 1, 2, 2]])
+    names = [Region(5, 1, "hall"), Region(6, 2, "office")]
+    plan = carry_over_version(names, current, np.array(new), registration(IDENTITY), next_region_id=7)
+    assert plan.absorbed == absorbed
+    assert [(r.region_id, r.label, r.name) for r in plan.regions] == regions
+
+
+def test_relabel_segmentation_joins_leaves_and_raster():
+    g = OccupancyGrid(np.zeros((8, 8), np.int8))
+    seg = segment(g)
+    two = relabel_segmentation_input(seg)
+    joined = relabel_segmentation(two, np.array([0, 1, 1]))
+    assert joined.n_regions == 1
+    assert set(np.unique(joined.label_raster)) == {1}
+    assert set(joined.leaf_labels.tolist()) == {0}
+
+
+def relabel_segmentation_input(seg):
+    """``seg`` with its leaves split into two regions by column (a stand-in for an over-split room)."""
+    from dataclasses import replace
+
+    leaf_labels = (seg.leaves.col >= 4).astype(np.int64)
+    raster = np.where(np.arange(8)[None, :] >= 4, 2, 1).repeat(8, axis=0).astype(np.int32)
+    return replace(seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=2)
+
+
+@pytest.mark.parametrize(
+    ("relabel", "match"),
+    [
+        ([0, 1], "relabel must map the 3 labels 0..2 with 0 -> 0, got 2"),
+        ([1, 1, 2], "relabel must map the 3 labels 0..2 with 0 -> 0, got 3"),
+    ],
+)
+def test_relabel_segmentation_errors(relabel, match):
+    seg = relabel_segmentation_input(segment(OccupancyGrid(np.zeros((8, 8), np.int8))))
+    with pytest.raises(ParameterError, match=match):
+        relabel_segmentation(seg, np.array(relabel))
+
+
+@pytest.mark.parametrize("share", [0.4, 1.5, "high"])
+def test_absorb_share_must_be_in_range(share):
+    with pytest.raises(ParameterError, match="absorb_share must be None or a number in 0.5..1"):
+        carry_over_version(
+            [],
+            np.ones((1, 2), int),
+            np.ones((1, 2), int),
+            registration(IDENTITY),
+            next_region_id=1,
+            absorb_share=share,
+        )
 
 
 def test_raster_shape_checks():
     g = OccupancyGrid(np.zeros((4, 4), np.int8))
-    with pytest.raises(ParameterError, match=r"new label raster has shape \(3, 4\), the grid \(4, 4\)"):
-        new_version(g, [], np.zeros((4, 4), int), g, np.zeros((3, 4), int), next_region_id=1)
+    with pytest.raises(ParameterError, match=r"current label raster has shape \(3, 4\), the grid \(4, 4\)"):
+        new_version(g, [], np.zeros((3, 4), int), segment(g), next_region_id=1)
 
 
 # ----- whole versions through segment() -----
@@ -115,13 +183,8 @@ def test_turned_scan_keeps_every_room():
     g = load_map(SAMPLES / "floorplan.yaml")
     turned = OccupancyGrid(np.rot90(g.cells).copy(), g.resolution, (3.0, 4.0, 0.0))
     old_seg, new_seg = segment(g), segment(turned)
-    plan = new_version(
-        g,
-        named(old_seg),
-        old_seg.label_raster,
-        turned,
-        new_seg.label_raster,
-        next_region_id=100 + old_seg.n_regions + 1,
+    plan, _ = new_version(
+        g, named(old_seg), old_seg.label_raster, new_seg, next_region_id=100 + old_seg.n_regions + 1
     )
     assert not plan.registration.same_frame
     assert abs(plan.registration.transform.rotation_deg) == pytest.approx(90.0, abs=0.1)
@@ -149,13 +212,8 @@ def test_a_map_that_only_grew_keeps_every_unchanged_room_id(sample, rows, cols):
     crop = OccupancyGrid(full.cells[rows, cols], full.resolution, origin)
     old_seg, new_seg = segment(crop), segment(full)
     regions = named(old_seg)
-    plan = new_version(
-        crop,
-        regions,
-        old_seg.label_raster,
-        full,
-        new_seg.label_raster,
-        next_region_id=100 + old_seg.n_regions + 1,
+    plan, _ = new_version(
+        crop, regions, old_seg.label_raster, new_seg, next_region_id=100 + old_seg.n_regions + 1
     )
     assert plan.registration.same_frame
     assert plan.registration.grid_affine == pytest.approx(np.array([[1.0, 0, -c0], [0, 1.0, -r0]]))
@@ -175,7 +233,7 @@ def test_a_different_floor_is_refused():
     other = load_map(SAMPLES / "island.yaml")
     a, b = segment(g), segment(other)
     with pytest.raises(RegistrationError, match="is it the same floor"):
-        new_version(g, named(a), a.label_raster, other, b.label_raster, next_region_id=200)
+        new_version(g, named(a), a.label_raster, b, next_region_id=200)
 
 
 def test_unknown_and_occupied_cells_are_not_rooms():
