@@ -53,7 +53,7 @@ SAME_FRAME_FIT = 0.8  # the frames agree without a search when their own placeme
 
 _COARSE_SIDE = 256  # px: the rotation/translation search runs on a level this size
 _HISTOGRAM_SIDE = 1024  # px: orientation histograms on a level this size
-_FINEST_ECC_SIDE = 1024  # px: ECC refinement stops at the level this size (sub-pixel there)
+_FINEST_ECC_SIDE = 512  # px: ECC refinement stops at the level this size (sub-pixel there)
 _N_CANDIDATES = 8  # rotation hypotheses tried (four per axis pair for rectilinear buildings)
 _CANDIDATE_SEPARATION_DEG = 10.0
 _N_SHIFTS = 3  # translation hypotheses per rotation (phase correlation peaks)

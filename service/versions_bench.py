@@ -427,8 +427,9 @@ def _summary(results: list[CaseResult]) -> None:
     shares = [r.named_share for r in results]
     print()
     print(
-        f"named area on the right room: mean {100 * statistics.mean(shares):.1f} %, "
-        f"min {100 * min(shares):.1f} %; cases >= 95 %: {sum(s >= 0.95 for s in shares)}/{len(shares)}"
+        f"named area on the right room: mean over cases {100 * statistics.mean(shares):.1f} %, "
+        f"median {100 * statistics.median(shares):.1f} %, min {100 * min(shares):.1f} %; "
+        f"cases >= 95 %: {sum(s >= 0.95 for s in shares)}/{len(shares)}"
     )
     err_px = [r.error_px for r in turned]
     err_deg = [r.error_deg for r in turned]

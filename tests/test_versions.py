@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 from segmentation import OccupancyGrid, ParameterError, RegistrationError, load_map, segment
 from segmentation.grid import FREE, OCCUPIED, UNKNOWN
@@ -249,3 +252,54 @@ def test_unknown_and_occupied_cells_are_not_rooms():
         [Region(1, 1, "a"), Region(2, 2, "b")], labels, labels, registration(IDENTITY), next_region_id=3
     )
     assert [r.label for r in plan.regions] == [1, 2]
+
+
+# ----- invariants over generated rasters -----
+
+label_rasters = arrays(
+    np.int32, st.tuples(st.integers(1, 12), st.integers(1, 12)), elements=st.integers(0, 5)
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(labels=label_rasters, turns=st.integers(0, 3))
+def test_quarter_turns_warp_back_exactly(labels, turns):
+    """Seen through a quarter turn and back, a raster is unchanged (cell centres never fall on borders)."""
+    h, w = labels.shape
+    turned = np.rot90(labels, turns)
+    # grid affine of the turned raster's cells onto the original's: np.rot90 once maps (x, y) -> (y, w - x)
+    m = np.eye(3)
+    hh, ww = h, w
+    for _ in range(turns % 4):
+        m = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, ww], [0.0, 0.0, 1.0]]) @ m
+        hh, ww = ww, hh
+    to_original = np.linalg.inv(m)[:2]
+    assert np.array_equal(warp_labels(labels, to_original, turned.shape), turned)
+
+
+@settings(max_examples=60, deadline=None)
+@given(labels=label_rasters)
+def test_the_same_labelling_keeps_every_region(labels):
+    present = sorted(int(v) for v in np.unique(labels) if v > 0)
+    regions = [Region(10 + k, k, f"r{k}") for k in present]
+    plan = carry_over_version(regions, labels, labels, registration(IDENTITY), next_region_id=100)
+    assert [r.region_id for r in plan.kept] == [10 + k for k in present]
+    assert plan.moved == () and plan.dropped == () and plan.new == () and plan.absorbed == ()
+    assert [(r.region_id, r.name) for r in plan.regions] == [(10 + k, f"r{k}") for k in present]
+
+
+@settings(max_examples=60, deadline=None)
+@given(current=label_rasters, data=st.data())
+def test_every_named_region_is_kept_moved_or_dropped_once(current, data):
+    new = data.draw(arrays(np.int32, current.shape, elements=st.integers(0, 5)))
+    present = sorted(int(v) for v in np.unique(current) if v > 0)
+    regions = [Region(10 + k, k, f"r{k}") for k in present]
+    plan = carry_over_version(regions, current, new, registration(IDENTITY), next_region_id=100)
+    reported = [r.region_id for r in plan.kept] + [b.region_id for b, _, _ in plan.moved]
+    reported += [b.region_id for b, _ in plan.dropped]
+    assert sorted(reported) == [10 + k for k in present]
+    names = [r.name for r in plan.regions if r.name is not None]
+    assert len(names) == len(set(names))  # a name lands on one region at most
+    ids = [r.region_id for r in plan.regions]
+    assert len(ids) == len(set(ids))
+    assert {r.label for r in plan.regions} == {int(v) for v in np.unique(plan.relabel[new]) if v > 0}
