@@ -2,7 +2,7 @@
 
 The current labelling is seen from the new grid through a :class:`~segmentation.registration.Registration`
 (each new cell takes the current label under its centre, nearest neighbour), and the
-carry-over rule of :mod:`service.carryover` decides on the two rasters of the new grid:
+carry-over rule of :mod:`segmentation.carryover` decides on the two rasters of the new grid:
 a new region that mutually overlaps a current one by more than half keeps its id, a name
 moves to the new region that overlaps it most (more than half of either), conflicts go to
 the larger overlap. A map that only grew (the current map is a crop of the new one) is
@@ -24,8 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from service.carryover import Drop, Move, Region, carry_over, overlaps, plan_regions
-
+from .carryover import Drop, Move, Region, carry_over, overlaps, plan_regions
 from .errors import ParameterError
 from .grid import NO_REGION, OccupancyGrid
 from .registration import Registration, register

@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from segmentation import OccupancyGrid, ParameterError, RegistrationError, load_map, segment
+from segmentation.carryover import Region
 from segmentation.grid import FREE, OCCUPIED, UNKNOWN
 from segmentation.registration import Fit, Registration, RigidTransform
 from segmentation.versions import carry_over_version, new_version, relabel_segmentation, warp_labels
-from service.carryover import Region
 
 SAMPLES = Path(__file__).resolve().parents[1] / "service" / "samples"
 IDENTITY = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])

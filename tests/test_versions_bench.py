@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from segmentation import load_map, segment
+from segmentation.carryover import Region
 from segmentation.registration import Fit, Registration, RigidTransform, alignment_fit
 from segmentation.versions import carry_over_version, warp_labels
-from service.carryover import Region
-from service.versions_bench import grown_map, named_share, simulate_scan, transform_error
+from service.tools.versions_bench import grown_map, named_share, simulate_scan, transform_error
 
 SAMPLES = Path(__file__).resolve().parents[1] / "service" / "samples"
 

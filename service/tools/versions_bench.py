@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python -m service.versions_bench [IPA_DIR] [--cases N] [--seed S]
+    python -m service.tools.versions_bench [IPA_DIR] [--cases N] [--seed S]
 
 For every sample map and every plain benchmark map of ``IPA_DIR`` (default
 ``../shared/datasets/ipa``; read there, never copied), each case simulates a new scan
@@ -36,11 +36,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from segmentation import FREE, OCCUPIED, UNKNOWN, OccupancyGrid, RegistrationError, load_map, segment
+from segmentation.carryover import Region
 from segmentation.registration import MIN_FIT, register
 from segmentation.versions import ABSORB_SHARE, VersionPlan, carry_over_version, warp_labels
 
 from .benchmark import find_maps, load_benchmark_image
-from .carryover import Region
 
 __all__ = [
     "Scan",
@@ -53,7 +53,7 @@ __all__ = [
     "main",
 ]
 
-SAMPLES = Path(__file__).resolve().parent / "samples"
+SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 DEFAULT_IPA = Path("../shared/datasets/ipa")
 FREE_THRESH, OCCUPIED_THRESH = 0.196, 0.65  # map_server's trinary thresholds
 CROP = 0.8
@@ -364,7 +364,7 @@ def _absorb_share(text: str) -> float | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m service.versions_bench",
+        prog="python -m service.tools.versions_bench",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
