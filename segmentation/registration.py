@@ -10,14 +10,16 @@ finds where the new grid lies on the current one:
   rescaled) estimated from the two occupancy images: rotation candidates from the
   circular cross-correlation of the free-space boundary orientation histograms,
   translation by phase correlation on a coarse level (Kuglin & Hines 1975), the best
-  candidate by fit, then refined coarse to fine by ECC maximisation (Evangelidis &
-  Psarakis 2008, eq. 12).
+  candidate by wall agreement, then refined coarse to fine by ECC maximisation
+  (Evangelidis & Psarakis 2008) on images where unknown cells are a grey of their own.
 
-The **fit** is the agreement of the wall surfaces (occupied or intermediate cells next to
-free cells): the share of each map's wall cells, among those that fall on known cells of
-the other map, within ``tolerance_m`` of a wall of the other map, both ways combined by a
-harmonic mean (an F-score in 0..1). A fit below ``min_fit`` means the grids do not show
-the same floor (or too little of it) and raises :class:`RegistrationError`.
+The **fit** is the agreement of the wall surfaces (occupied cells next to free cells, and
+unknown cells between the two): the share of each map's wall cells, among those that
+fall on known cells of the other map, within ``tolerance_m`` of a wall of the other map,
+corrected for chance as Cohen's kappa (the chance is the share of the other map's known
+cells that lie that close to a wall), both ways combined by a harmonic mean: 0 is no
+better than chance, 1 every wall agrees. A fit below ``min_fit`` means the grids do not
+show the same floor (or too little of it) and raises :class:`RegistrationError`.
 
 Coordinates follow :mod:`segmentation.grid`: grid coordinates ``(x, y)`` in cells with
 ``(0, 0)`` the lower-left corner of cell ``[row 0, col 0]``; the map frame in metres.
@@ -37,6 +39,8 @@ from .grid import UNKNOWN, OccupancyGrid
 
 __all__ = [
     "MIN_FIT",
+    "MIN_OVERLAP",
+    "SAME_FRAME_FIT",
     "TOLERANCE_M",
     "RigidTransform",
     "Fit",
@@ -237,15 +241,14 @@ def register(
             )
     identity = map_transform(current, new, RigidTransform(0.0, (0.0, 0.0)))
     fit = _fit(cur_m, new_m, identity, tol_px)
-    same_frame = fit.overlap >= min_overlap
-    if same_frame and fit.score >= max(min_fit, SAME_FRAME_FIT):
+    frames_overlap = fit.overlap >= min_overlap
+    if frames_overlap and fit.score >= max(min_fit, SAME_FRAME_FIT):
         return _registration(current, new, identity, fit, same_frame=True)
     estimated = _estimate(current, new, cur_m, new_m, tol_px)
     est_fit = _fit(cur_m, new_m, estimated, tol_px)
-    if est_fit.score > fit.score or not same_frame:
-        fit, best, same_frame = est_fit, estimated, False
-    else:
-        best = identity
+    same_frame = frames_overlap and est_fit.score <= fit.score
+    best = identity if same_frame else estimated
+    fit = fit if same_frame else est_fit
     if fit.score < min_fit or fit.overlap < min_overlap:
         raise RegistrationError(
             f"the new map does not fit the current one: wall agreement {fit.score:.2f} "
@@ -638,25 +641,8 @@ def _estimate(
     scale = new.resolution / current.resolution
     cur_p, new_p = _Pyramid(cur_m, 1.0), _Pyramid(new_m, scale)
     side = max(cur_p.side, new_p.side)
-    f_hist, f_coarse = _level(side, _HISTOGRAM_SIDE), _level(side, _COARSE_SIDE)
-    h_cur = _orientation_histogram(*cur_p.at(f_hist))
-    h_new = _orientation_histogram(*new_p.at(f_hist))
-    cur_c, new_c = cur_p.at(f_coarse), new_p.at(f_coarse)
-    cur_h = _Masks(cur_p.at(f_hist)[0] > 0.5, cur_p.at(f_hist)[1] > 0.5)
-    new_h = _Masks(new_p.at(f_hist)[0] > 0.5, new_p.at(f_hist)[1] > 0.5)
-    tol_hist = max(1.0, tol_px / f_hist)
-    correlation = _PhaseCorrelation(cur_c[0], new_c[0])
-    hypotheses = [a for deg in _rotation_candidates(h_cur, h_new) for a in correlation.shifts(deg)]
-    # ranked with the tolerance of a coarse cell: that is how far off an unrefined hypothesis is
-    tol_rank = max(tol_hist, f_coarse / f_hist)
-    if not hypotheses:  # flat images: nothing for phase correlation to lock on
-        raise RegistrationError("the maps have no structure in common to align them by")
-    support = [_support(cur_h, new_h, _scaled(a, f_coarse / f_hist), tol_rank) for a in hypotheses]
-    # the strongest few, each refined on the coarse level, compete again (symmetric floors
-    # give several hypotheses of about the same support before refinement)
-    finalists = [_refine_ecc(cur_c, new_c, hypotheses[i]) for i in np.argsort(support)[::-1][:_N_FINALISTS]]
-    support = [_support(cur_h, new_h, _scaled(a, f_coarse / f_hist), tol_hist) for a in finalists]
-    affine, factor = finalists[int(np.argmax(support))], f_coarse
+    factor = _level(side, _COARSE_SIDE)
+    affine = _search(cur_p, new_p, factor, _level(side, _HISTOGRAM_SIDE), tol_px)
     f_last = _level(side, _FINEST_ECC_SIDE)
     while factor > f_last:
         nxt = max(f_last, factor // 2)
@@ -664,3 +650,28 @@ def _estimate(
         affine = _refine_ecc(cur_p.at(factor), new_p.at(factor), affine)
     full = _scaled(affine, factor)
     return np.column_stack([full[:, :2] * scale, full[:, 2]])
+
+
+def _search(
+    cur_p: _Pyramid, new_p: _Pyramid, f_coarse: int, f_hist: int, tol_px: float
+) -> NDArray[np.float64]:
+    """The best hypothesis on the coarse level: rotations x shifts, ranked by wall support on a finer level."""
+    cur_c, new_c = cur_p.at(f_coarse), new_p.at(f_coarse)
+    cur_h = _Masks(cur_p.at(f_hist)[0] > 0.5, cur_p.at(f_hist)[1] > 0.5)
+    new_h = _Masks(new_p.at(f_hist)[0] > 0.5, new_p.at(f_hist)[1] > 0.5)
+    rotations = _rotation_candidates(
+        _orientation_histogram(*cur_p.at(f_hist)), _orientation_histogram(*new_p.at(f_hist))
+    )
+    correlation = _PhaseCorrelation(cur_c[0], new_c[0])
+    hypotheses = [a for deg in rotations for a in correlation.shifts(deg)]
+    if not hypotheses:  # flat images: nothing for phase correlation to lock on
+        raise RegistrationError("the maps have no structure in common to align them by")
+    to_hist = f_coarse / f_hist
+    tol_hist = max(1.0, tol_px / f_hist)
+    # ranked with the tolerance of a coarse cell: that is how far off an unrefined hypothesis is
+    support = [_support(cur_h, new_h, _scaled(a, to_hist), max(tol_hist, to_hist)) for a in hypotheses]
+    # the strongest few, each refined on the coarse level, compete again (symmetric floors
+    # give several hypotheses of about the same support before refinement)
+    finalists = [_refine_ecc(cur_c, new_c, hypotheses[i]) for i in np.argsort(support)[::-1][:_N_FINALISTS]]
+    support = [_support(cur_h, new_h, _scaled(a, to_hist), tol_hist) for a in finalists]
+    return finalists[int(np.argmax(support))]
