@@ -655,7 +655,7 @@ def _estimate(
 def _search(
     cur_p: _Pyramid, new_p: _Pyramid, f_coarse: int, f_hist: int, tol_px: float
 ) -> NDArray[np.float64]:
-    """The best hypothesis on the coarse level: rotations x shifts, ranked by wall support on a finer level."""
+    """The best coarse-level hypothesis of rotations x shifts, by wall support on a finer level."""
     cur_c, new_c = cur_p.at(f_coarse), new_p.at(f_coarse)
     cur_h = _Masks(cur_p.at(f_hist)[0] > 0.5, cur_p.at(f_hist)[1] > 0.5)
     new_h = _Masks(new_p.at(f_hist)[0] > 0.5, new_p.at(f_hist)[1] > 0.5)
