@@ -13,7 +13,7 @@ from segmentation.registration import Fit, Registration, RigidTransform, alignme
 from segmentation.versions import carry_over_version, warp_labels
 from service.tools.versions_bench import grown_map, named_share, simulate_scan, transform_error
 
-SAMPLES = Path(__file__).resolve().parents[1] / "service" / "samples"
+SAMPLES = Path(__file__).resolve().parents[3] / "service" / "samples"
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ from segmentation.grid import FREE, OCCUPIED, UNKNOWN
 from segmentation.registration import Fit, Registration, RigidTransform
 from segmentation.versions import carry_over_version, new_version, relabel_segmentation, warp_labels
 
-SAMPLES = Path(__file__).resolve().parents[1] / "service" / "samples"
+SAMPLES = Path(__file__).resolve().parents[2] / "service" / "samples"
 IDENTITY = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
