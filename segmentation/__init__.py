@@ -13,6 +13,7 @@ from .errors import (
     ParameterError,
     RegionMapError,
     RegionNotFoundError,
+    RegistrationError,
     UnknownMethodError,
 )
 from .grid import FREE, FREE_MAX, NO_REGION, OCCUPIED, UNKNOWN, OccupancyGrid
@@ -40,6 +41,7 @@ __all__ = [
     "ParameterError",
     "RegionNotFoundError",
     "RegionMapError",
+    "RegistrationError",
     "UnknownMethodError",
     "FREE",
     "FREE_MAX",

@@ -17,6 +17,7 @@ __all__ = [
     "ComputeLimitError",
     "RegionNotFoundError",
     "NoRouteError",
+    "RegistrationError",
 ]
 
 
@@ -57,3 +58,7 @@ class RegionNotFoundError(RegionMapError, LookupError):
 
 class NoRouteError(RegionMapError, LookupError):
     """Two regions of the map that no chain of passages connects."""
+
+
+class RegistrationError(RegionMapError, ValueError):
+    """A new map fits the current one too poorly to carry names over (a different floor?)."""
