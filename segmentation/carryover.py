@@ -286,7 +286,8 @@ def carry_ids(
     Returns
     -------
     ndarray of int64, shape (n_regions,)
-        Id of new label ``k + 1``.
+        Id of new label ``k + 1``; 0 for a label no cell of ``new`` has (a labelling with
+        gaps), so that fresh ids go to regions only.
 
     Examples
     --------
@@ -303,7 +304,10 @@ def carry_ids(
     for a, b in o.mutual().items():
         if a <= len(old_ids) and b <= n_regions:
             ids[b - 1] = old_ids[a - 1]
-    fresh = np.flatnonzero(ids <= 0)
+    area = np.zeros(n_regions + 1, np.int64)
+    seen = o.new_area[: n_regions + 1]
+    area[: len(seen)] = seen
+    fresh = np.flatnonzero((ids <= 0) & (area[1:] > 0))
     ids[fresh] = next_region_id + np.arange(len(fresh))
     return ids
 
@@ -358,6 +362,8 @@ def plan_regions(
     into = {m.new: m for m in carried.moves}
     regions = []
     for b, rid in enumerate(ids.tolist(), start=1):
+        if rid == 0:  # a label no cell of ``new`` has
+            continue
         src = by_label[into[b].old] if b in into else None
         regions.append(Region(rid, b, src.name if src else None, src.category if src else None))
     new_by_label = {r.label: r for r in regions}

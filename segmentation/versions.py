@@ -265,10 +265,14 @@ def _relabel(n: int, joins: dict[int, int]) -> NDArray[np.int32]:
     return number[target]
 
 
-def relabel_segmentation(seg: Segmentation, relabel: NDArray[np.integer]) -> Segmentation:
-    """``seg`` with its raster labels mapped through ``relabel`` (from :class:`VersionPlan`).
+def relabel_segmentation(
+    seg: Segmentation, relabel: NDArray[np.integer], *, region_ids: NDArray[np.integer]
+) -> Segmentation:
+    """``seg`` with its raster labels mapped through ``relabel`` and the regions given ``region_ids``.
 
-    Leaves dropped as noise (-1) stay dropped; ``n_regions`` counts the labels left.
+    ``relabel`` and ``region_ids`` come from :class:`VersionPlan` (``relabel`` and the ids of
+    ``regions``, in label order). Leaves dropped as noise (-1) stay dropped; ``n_regions``
+    counts the labels left.
     """
     relabel = np.asarray(relabel)
     if len(relabel) != seg.n_regions + 1 or relabel[0] != NO_REGION:
@@ -276,8 +280,9 @@ def relabel_segmentation(seg: Segmentation, relabel: NDArray[np.integer]) -> Seg
             f"relabel must map the {seg.n_regions + 1} labels 0..{seg.n_regions} with 0 -> 0, "
             f"got {len(relabel)}"
         )
+    ids = np.asarray(region_ids, dtype=np.int64)
     if np.array_equal(relabel, np.arange(len(relabel))):
-        return seg
+        return replace(seg, region_ids=ids)
     leaf = seg.leaf_labels
     leaf_labels = np.where(leaf >= 0, relabel[np.maximum(leaf, 0) + 1].astype(np.int64) - 1, -1)
     return replace(
@@ -285,6 +290,7 @@ def relabel_segmentation(seg: Segmentation, relabel: NDArray[np.integer]) -> Seg
         leaf_labels=leaf_labels,
         label_raster=relabel[seg.label_raster].astype(np.int32),
         n_regions=int(relabel.max()),
+        region_ids=ids,
     )
 
 
@@ -322,4 +328,5 @@ def new_version(
         next_region_id=next_region_id,
         absorb_share=absorb_share,
     )
-    return plan, relabel_segmentation(new, plan.relabel)
+    ids = np.array([r.region_id for r in plan.regions], dtype=np.int64)
+    return plan, relabel_segmentation(new, plan.relabel, region_ids=ids)

@@ -127,10 +127,11 @@ def test_relabel_segmentation_joins_leaves_and_raster():
     g = OccupancyGrid(np.zeros((8, 8), np.int8))
     seg = segment(g)
     two = relabel_segmentation_input(seg)
-    joined = relabel_segmentation(two, np.array([0, 1, 1]))
+    joined = relabel_segmentation(two, np.array([0, 1, 1]), region_ids=np.array([7]))
     assert joined.n_regions == 1
     assert set(np.unique(joined.label_raster)) == {1}
     assert set(joined.leaf_labels.tolist()) == {0}
+    assert joined.region_ids.tolist() == [7]
 
 
 def relabel_segmentation_input(seg):
@@ -139,7 +140,8 @@ def relabel_segmentation_input(seg):
 
     leaf_labels = (seg.leaves.col >= 4).astype(np.int64)
     raster = np.where(np.arange(8)[None, :] >= 4, 2, 1).repeat(8, axis=0).astype(np.int32)
-    return replace(seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=2)
+    return replace(seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=2,
+                   region_ids=np.array([1, 2]))
 
 
 @pytest.mark.parametrize(
@@ -152,7 +154,7 @@ def relabel_segmentation_input(seg):
 def test_relabel_segmentation_errors(relabel, match):
     seg = relabel_segmentation_input(segment(OccupancyGrid(np.zeros((8, 8), np.int8))))
     with pytest.raises(ParameterError, match=match):
-        relabel_segmentation(seg, np.array(relabel))
+        relabel_segmentation(seg, np.array(relabel), region_ids=np.array([1, 2]))
 
 
 @pytest.mark.parametrize("share", [0.4, 1.5, "high"])
