@@ -1,7 +1,6 @@
 """Speed, scaling and stability benchmarks (``regionmap bench``): figures printed, never asserted.
 
-* per-map stage timings over a benchmark folder (load, quadtree, graph, MI, tree,
-  cut, merge, raster, polygons, GeoJSON), the median and the maximum;
+* the request path stage by stage, in process and over HTTP: :mod:`service.tools.requestpath`;
 * scaling: a generated office floor (the bundled ``office_1000`` map tiled n x n)
   from about 1e3 to 1e6 leaves, time per leaf, and the spectral baseline beside it;
   the largest case (10000 x 10000 cells) runs in a child process so that its peak
@@ -14,7 +13,6 @@ from __future__ import annotations
 
 import json
 import resource
-import statistics
 import subprocess
 import sys
 import time
@@ -25,50 +23,15 @@ from typing import Any
 
 import numpy as np
 
-import polygons
 from segmentation import DEFAULT_METHOD, OccupancyGrid, load_map, segment
 from segmentation.grid import UNKNOWN
 from segmentation.metrics import changed_fraction
 
 from .benchmark import find_maps, load_benchmark_image
 
-__all__ = ["stage_timings", "scaling", "stability", "office_floor"]
+__all__ = ["scaling", "stability", "office_floor"]
 
-# the link-weighing stage is named after what it computes: clearance (the default) or mi
-STAGES = ("load", "quadtree", "graph", "clearance", "mi", "spectral", "tree", "cut", "merge", "raster",
-          "polygons", "geojson")
 SAMPLES = Path(str(resources.files("service") / "samples"))
-
-
-def _timed_run(path: Path, method: str, params: Mapping[str, Any]) -> dict[str, float]:
-    t0 = time.perf_counter()
-    grid = load_benchmark_image(path)
-    t1 = time.perf_counter()
-    seg = segment(grid, method=method, **params)
-    t2 = time.perf_counter()
-    fc = polygons.to_feature_collection(seg)
-    t3 = time.perf_counter()
-    json.dumps(fc)
-    t4 = time.perf_counter()
-    out = {"load": t1 - t0, **seg.timings, "polygons": t3 - t2, "geojson": t4 - t3}
-    out["segment+polygons"] = t3 - t1
-    out["leaves"] = float(len(seg.leaves))
-    return out
-
-
-def stage_timings(
-    folder: str | Path,
-    *,
-    method: str = DEFAULT_METHOD,
-    params: Mapping[str, Any] | None = None,
-    repeat: int = 3,
-) -> dict[str, dict[str, float]]:
-    """Best-of-``repeat`` stage timings (seconds) of every plain map of a benchmark folder."""
-    out = {}
-    for m in find_maps(folder, variants=("plain",)):
-        runs = [_timed_run(m.path, method, params or {}) for _ in range(repeat)]
-        out[m.name] = min(runs, key=lambda r: r["segment+polygons"])
-    return out
 
 
 def office_floor(tiles: int) -> OccupancyGrid:
@@ -186,15 +149,3 @@ def stability(
             "anchor": changed_fraction(a, c),
         }
     return out
-
-
-def print_stage_table(rows: Mapping[str, Mapping[str, float]]) -> None:
-    cols = [s for s in STAGES if any(s in r for r in rows.values())] + ["segment+polygons"]
-    print(f"{'map':18s} {'leaves':>7s} " + " ".join(f"{c[:8]:>8s}" for c in cols) + "   (ms)")
-    for name, r in rows.items():
-        print(f"{name:18s} {int(r['leaves']):7d} " + " ".join(f"{1000 * r.get(c, 0.0):8.1f}" for c in cols))
-    for label, fn in (("median", statistics.median), ("max", max)):
-        print(
-            f"{label:18s} {'':7s} "
-            + " ".join(f"{1000 * fn([r.get(c, 0.0) for r in rows.values()]):8.1f}" for c in cols)
-        )

@@ -16,7 +16,7 @@ from typing import Any
 
 from segmentation import ALIASES, DEFAULT_METHOD, METHODS, RegionMapError
 
-from . import bench
+from . import bench, requestpath
 from .benchmark import evaluate, find_maps, leave_one_out, print_results, results_json
 
 __all__ = ["register", "main"]
@@ -71,8 +71,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     be = sub.add_parser(
         "bench",
-        help="stage timings on a benchmark folder, scaling to 10000x10000, stability",
-        description="Prints per-map stage timings (best of 3), their median and maximum; with "
+        help="request-path timings on a benchmark folder, scaling to 10000x10000, stability",
+        description="Times every stage of the request path on each plain map of DATASET_DIR, posted as a "
+        "user posts a bare PNG (resolution 0.05): load (decode + map_server pixel rules), segment and its "
+        "stages, polygons, GeoJSON text and the total, in process (best of --repeat), the bare OpenCV "
+        "decode beside the load, and the wall time of POST /v1/segment against a server it starts (or "
+        "--url); prints the median, office_g and the maximum per stage. With "
         "--scaling the time per leaf on generated office floors up to 10000x10000 cells and the "
         "spectral baseline beside it; with --stability the share of labelled area that changes "
         "region when the map is shifted by 5 px left and 3 px top.",
@@ -80,6 +84,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     be.add_argument("dataset", type=Path, metavar="DATASET_DIR", nargs="?")
     be.add_argument("--method", default=DEFAULT_METHOD, type=_method, choices=sorted(METHODS))
     be.add_argument("--param", action="append", metavar="NAME=VALUE")
+    be.add_argument("--repeat", type=int, default=3, metavar="N", help="best of N runs per stage (default 3)")
+    be.add_argument("--url", default=None, help="time HTTP against this running server (default: start one)")
+    be.add_argument("--workers", type=int, default=2, help="workers of the server it starts (default 2)")
+    be.add_argument("--no-http", dest="http", action="store_false", help="in-process timings only")
     be.add_argument("--scaling", action="store_true")
     be.add_argument("--stability", action="store_true")
     be.add_argument("--json", type=Path, metavar="FILE")
@@ -138,10 +146,17 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     params = _params(args.param)
     out: dict[str, Any] = {}
-    if args.dataset is not None:
-        rows = bench.stage_timings(args.dataset, method=args.method, params=params)
-        bench.print_stage_table(rows)
-        out["stages"] = rows
+    if args.repeat < 1:
+        raise RegionMapError(f"--repeat must be at least 1, got {args.repeat}")
+    if args.dataset is not None and not find_maps(args.dataset, variants=("plain",)):
+        print(f"regionmap bench: no benchmark maps (NAME.png beside NAME_gt_segmentation.png) in "
+              f"{args.dataset}; the request-path timings are skipped", file=sys.stderr)
+    elif args.dataset is not None:
+        rows = requestpath.request_path(args.dataset, params={"method": args.method, **params},
+                                        repeat=args.repeat, http=args.http, url=args.url,
+                                        workers=args.workers)
+        requestpath.print_table(rows, repeat=args.repeat)
+        out["request_path"] = {"repeat": args.repeat, "maps": {r.name: r.seconds for r in rows}}
     if args.scaling:
         points = [(1, 0.4), (1, 0.1), (2, 0.05), (4, 0.1), (10, 0.2), (10, 0.1), (6, 0.05)]
         rows_s = bench.scaling(points)

@@ -6,10 +6,12 @@ Tests that need ../shared/datasets/ipa skip when it is absent (a user's clone); 
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 
+ROOT = Path(__file__).resolve().parents[3]
 IPA = Path(os.environ.get("REGIONMAP_IPA_DIR", Path(__file__).resolve().parents[4] / "shared/datasets/ipa"))
 
 
@@ -75,10 +77,31 @@ def test_spectral_with_true_room_count_per_seed(small_dataset):
     assert done.stdout.count("-- seed") == 2
 
 
+def _bench(*args: str) -> subprocess.CompletedProcess[str]:
+    """``regionmap bench`` of this checkout (the console script on PATH may be another one's)."""
+    return subprocess.run([sys.executable, "-m", "service.cli", "bench", *args], capture_output=True,
+                          text=True, check=False, cwd=ROOT, timeout=600)
+
+
 @needs_ipa
-def test_bench_prints_stage_table_and_stability(small_dataset):
-    done = subprocess.run(
-        ["regionmap", "bench", str(small_dataset), "--stability"], capture_output=True, text=True, check=True
-    )
-    for word in ("quadtree", "median", "max", "stability (padded): mean 0.00 %", "stability (anchor): mean"):
-        assert word in done.stdout
+def test_bench_prints_request_path_table_and_stability(small_dataset):
+    done = _bench(str(small_dataset), "--stability", "--repeat", "1")
+    assert done.returncode == 0, done.stderr
+    for words in ("load (decode + map_server pixel rules)", "bare OpenCV decode", "  quadtree",
+                  "polygons (", "GeoJSON text", "total in process", "HTTP POST /v1/segment", "median",
+                  "office_g", "load / bare decode: median x", "the in-process GeoJSON byte for byte",
+                  "stability (padded): mean 0.00 %", "stability (anchor): mean"):
+        assert words in done.stdout
+
+
+def test_bench_skips_a_folder_without_benchmark_maps(tmp_path):
+    done = _bench(str(tmp_path), "--no-http")
+    assert done.returncode == 0, done.stderr
+    assert f"no benchmark maps (NAME.png beside NAME_gt_segmentation.png) in {tmp_path}" in done.stderr
+    assert done.stdout == ""
+
+
+@pytest.mark.parametrize("repeat", ["0", "-2"])
+def test_bench_refuses_a_repeat_below_one(tmp_path, repeat):
+    done = _bench(str(tmp_path), "--repeat", repeat)
+    assert done.returncode == 1 and f"--repeat must be at least 1, got {repeat}" in done.stderr
