@@ -3,6 +3,10 @@
 Bad input ends with one line on stderr (``regionmap: error: ...``) and exit status 1;
 a malformed command line exits with 2 (argparse's convention). No tracebacks for
 either.
+
+A command imports what it needs when it runs: ``regionmap --help`` builds only the list of
+commands, and ``regionmap COMMAND ...`` builds only that command's options, so the help and
+the commands that never serve load neither the web framework nor the database layer.
 """
 
 from __future__ import annotations
@@ -13,22 +17,6 @@ from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
-
-from segmentation import DEFAULT_METHOD, METHODS, RegionMapError, load_map
-from segmentation.io import IMAGE_SUFFIXES
-
-from . import jobs
-from .formats import DEFAULT_FORMAT, FORMATS, OUTPUT_PARAMS, get_format
-from .params import (
-    LOAD_PARAMS,
-    describe_param,
-    describe_variants,
-    method_params,
-    parse_load_parameters,
-    parse_options,
-)
-from .settings import Settings, SettingsError
-from .upload import map_form
 
 __all__ = ["main", "build_parser"]
 
@@ -60,6 +48,11 @@ def _help(text: str) -> str:
 
 def _add_param_options(parser: argparse.ArgumentParser) -> None:
     """The method, output and load parameters as options, generated from the registry."""
+    from segmentation import DEFAULT_METHOD, METHODS
+
+    from .formats import OUTPUT_PARAMS
+    from .params import LOAD_PARAMS, describe_variants, method_params
+
     names = sorted(METHODS)
     group = parser.add_argument_group("segmentation (see GET /v1/methods for the same list)")
     group.add_argument("--method", default=argparse.SUPPRESS,
@@ -75,6 +68,8 @@ def _add_param_options(parser: argparse.ArgumentParser) -> None:
 
 def _add_options(group: Any, params: Sequence[Any]) -> None:
     """One option per parameter: a flag for a boolean, NAME VALUE otherwise."""
+    from .params import describe_param
+
     for p in params:
         if p.kind is bool:
             group.add_argument(_flag(p.name), dest=p.name, action="store_const", const="true",
@@ -86,11 +81,20 @@ def _add_options(group: Any, params: Sequence[Any]) -> None:
 
 
 def _param_texts(args: argparse.Namespace) -> list[tuple[str, str]]:
+    from .formats import OUTPUT_PARAMS
+    from .params import LOAD_PARAMS, method_params
+
     known = {"method", *method_params(), *(p.name for p in OUTPUT_PARAMS), *(p.name for p in LOAD_PARAMS)}
     return [(k, str(v)) for k, v in vars(args).items() if k in known]
 
 
 def _segment_file(args: argparse.Namespace) -> Any:
+    from segmentation import load_map
+    from segmentation.io import IMAGE_SUFFIXES
+
+    from . import jobs
+    from .params import parse_load_parameters, parse_options
+
     path = Path(args.map)
     suffix = path.suffix.lower()
     is_image = suffix in IMAGE_SUFFIXES
@@ -115,6 +119,8 @@ def _write(target: str, data: bytes) -> None:
 
 
 def _export(fmt: str, seg: Any, options: Any) -> bytes:
+    from .formats import get_format
+
     return get_format(fmt).export(seg, {}, options.output)
 
 
@@ -183,6 +189,8 @@ def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120
     import urllib.parse
     import urllib.request
 
+    from .upload import map_form
+
     headers = {"Authorization": f"Bearer {token}"} if token else {}
     deadline = time.monotonic() + wait_s
     while True:
@@ -213,7 +221,7 @@ def store_sample_when_ready(base: str, token: str | None, *, wait_s: float = 120
         return f"could not store the sample map ({err}); post it with the curl command above"
 
 
-def _prepare_database(settings: Settings) -> None:
+def _prepare_database(settings: Any) -> None:
     """Create an empty database, or refuse to start on one whose schema is not this code's."""
     from . import schema
     from .store import DEFAULT_DATABASE_URL, make_engine
@@ -234,6 +242,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     from .app import create_app
     from .logs import log_config
+    from .settings import Settings, SettingsError
 
     try:
         settings = Settings.from_env()
@@ -270,7 +279,7 @@ def _add_map_command(sub: Any, name: str, help_text: str, description: str) -> a
 
 TOOL_COMMANDS = {
     "evaluate": "score a method on a room-segmentation benchmark folder (Bormann et al. 2016)",
-    "bench": "stage timings on a benchmark folder, scaling to 10000x10000, stability",
+    "bench": "request-path timings on a benchmark folder, scaling to 10000x10000, stability",
 }
 
 
@@ -297,15 +306,10 @@ def _add_tool_commands(sub: Any) -> None:
         p.set_defaults(run=lambda a, name=name: run_tool([name, *a.args]))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="regionmap",
-        description="Split a robot's occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a "
-                    "nav_msgs/OccupancyGrid as JSON) into regions such as rooms and corridors, as GeoJSON.",
-    )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+def _add_segment(sub: Any) -> None:
+    from .formats import DEFAULT_FORMAT, FORMATS
 
-    seg = _add_map_command(sub, "segment", "segment a map file into regions (GeoJSON, or --format)",
+    seg = _add_map_command(sub, "segment", COMMANDS["segment"],
                            "Segment a map into regions and write them as an RFC 7946 GeoJSON "
                            "FeatureCollection, or in another --format.")
     seg.add_argument("-o", "--output", default="-", metavar="OUT",
@@ -317,13 +321,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_param_options(seg)
     seg.set_defaults(run=cmd_segment)
 
-    ren = _add_map_command(sub, "render", "segment a map file and draw the regions (PNG)",
+
+def _add_render(sub: Any) -> None:
+    ren = _add_map_command(sub, "render", COMMANDS["render"],
                            "Segment a map and draw its regions over it as a PNG.")
     ren.add_argument("-o", "--output", required=True, metavar="OUT.png", help="where to write the PNG")
     _add_param_options(ren)
     ren.set_defaults(run=cmd_render)
 
-    srv = sub.add_parser("serve", help="serve the HTTP API (POST /v1/segment, /v1/render; /docs)",
+
+def _add_serve(sub: Any) -> None:
+    srv = sub.add_parser("serve", help=COMMANDS["serve"],
                          description="Serve the HTTP API. Settings come from REGIONMAP_* environment "
                                      "variables (see README); these options override them.")
     srv.add_argument("--host", default=None, help="address to listen on (default 127.0.0.1; 0.0.0.0 for all)")
@@ -336,9 +344,42 @@ def build_parser() -> argparse.ArgumentParser:
                      help="uvicorn log level (default info)")
     srv.set_defaults(run=cmd_serve)
 
+
+def _add_db(sub: Any) -> None:
     from .db_cli import register as register_db_commands
 
-    register_db_commands(sub)
+    register_db_commands(sub, help_text=COMMANDS["db"])
+
+
+# the commands in the order of the help, with their one-line help; the tool commands follow them
+COMMANDS = {
+    "segment": "segment a map file into regions (GeoJSON, or --format)",
+    "render": "segment a map file and draw the regions (PNG)",
+    "serve": "serve the HTTP API (POST /v1/segment, /v1/render; /docs)",
+    "db": "the database schema: upgrade it, or show its revision",
+}
+_BUILDERS = {"segment": _add_segment, "render": _add_render, "serve": _add_serve, "db": _add_db}
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``regionmap`` parser: every command's options, or with ``command`` only that one's.
+
+    The other commands are then listed (name and help) but not built, so neither their
+    options nor the modules behind them are imported; ``command=""`` builds none of them
+    (what ``regionmap --help`` needs).
+    """
+    parser = argparse.ArgumentParser(
+        prog="regionmap",
+        description="Split a robot's occupancy-grid map (ROS map_server YAML + PGM/PNG, a bare image, or a "
+                    "nav_msgs/OccupancyGrid as JSON) into regions such as rooms and corridors, as GeoJSON.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, add in _BUILDERS.items():
+        if command is None or command == name:
+            add(sub)
+        else:
+            sub.add_parser(name, help=COMMANDS[name], add_help=False).add_argument(
+                "args", nargs=argparse.REMAINDER)
     _add_tool_commands(sub)
     return parser
 
@@ -348,14 +389,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         if argv and argv[0] in TOOL_COMMANDS:
-            return run_tool(argv)
-        args = build_parser().parse_args(argv)
-        return int(args.run(args))
-    except (RegionMapError, CliError) as err:
+            return _run(lambda: run_tool(argv))
+        args = build_parser(argv[0] if argv and argv[0] in COMMANDS else "").parse_args(argv)
+        return _run(lambda: args.run(args))
+    except CliError as err:
         print(f"regionmap: error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130
+
+
+def _run(command: Any) -> int:
+    """Run a command; the library's errors (imported with it) end as one line, like CliError."""
+    from segmentation import RegionMapError
+
+    try:
+        return int(command())
+    except RegionMapError as err:
+        print(f"regionmap: error: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

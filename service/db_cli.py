@@ -82,10 +82,10 @@ def cmd_heads(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: Any) -> None:
-    """Add the ``db`` command to the ``regionmap`` parser's subcommands."""
+def register(sub: Any, *, help_text: str) -> None:
+    """Add the ``db`` command, listed with ``help_text``, to the ``regionmap`` parser's subcommands."""
     db = sub.add_parser(
-        "db", help="the database schema: upgrade it, or show its revision",
+        "db", help=help_text,
         description="The schema of the database at REGIONMAP_DATABASE_URL (default sqlite:///regionmap.db). "
                     "`serve` creates an empty database itself, and refuses one whose schema is older "
                     "than the code: run `regionmap db upgrade` then (once, before the new replicas start).")

@@ -201,3 +201,35 @@ def test_load_warnings_go_to_stderr(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert json.loads(out.read_text())["regionmap"]["warnings"] == [warning]
     assert main(["segment", str(yaml_path), "-o", str(out), "--literal-thresholds"]) == 0
     assert "regionmap: warning" not in capsys.readouterr().err  # the literal rules, asked for: 205 is free
+
+
+_IMPORTED = (
+    "import runpy, sys; sys.argv = ['regionmap', *sys.argv[1:]]\n"
+    "try:\n    runpy.run_module('service.cli', run_name='__main__')\n"
+    "except SystemExit:\n    pass\n"
+    "print(' '.join(sorted({m.split('.')[0] for m in sys.modules})), file=sys.stderr)\n"
+)
+
+
+def _top_modules_imported(*args: str) -> set[str]:
+    """Top-level packages imported by ``regionmap ARGS`` (this checkout, run in a fresh interpreter)."""
+    r = subprocess.run([sys.executable, "-c", _IMPORTED, *args], capture_output=True, text=True, check=False,
+                       cwd=SAMPLES.parent, timeout=120)
+    return set(r.stderr.strip().splitlines()[-1].split())
+
+
+def test_help_imports_no_framework_no_database_no_opencv() -> None:
+    imported = _top_modules_imported("--help")
+    assert "service" in imported  # the check ran the command
+    assert not imported & {"fastapi", "starlette", "uvicorn", "sqlalchemy", "alembic", "cv2", "numpy"}
+
+
+@pytest.mark.parametrize("args", [
+    ("segment", "--help"),
+    ("segment", "island.yaml", "-o", os.devnull),  # relative to the cwd: sample_maps/ is not it
+])
+def test_segment_imports_no_framework_and_no_database(args: tuple[str, ...]) -> None:
+    args = tuple(str(SAMPLES / a) if a.endswith(".yaml") else a for a in args)
+    imported = _top_modules_imported(*args)
+    assert "segmentation" in imported
+    assert not imported & {"fastapi", "starlette", "uvicorn", "sqlalchemy", "alembic"}
