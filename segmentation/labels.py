@@ -48,7 +48,9 @@ def fresh_region_ids(label_raster: NDArray[np.integer], n_regions: int) -> NDArr
     >>> fresh_region_ids(np.array([[1, 2, 2, 3]]), 3).tolist()
     [2, 1, 3]
     """
-    area = np.bincount(np.asarray(label_raster).ravel(), minlength=n_regions + 1)[1 : n_regions + 1]
+    values = np.asarray(label_raster).ravel()
+    # counting the labelled cells alone: most of a map is no region, and bincount costs per value
+    area = np.bincount(values[values != 0], minlength=n_regions + 1)[1 : n_regions + 1]
     order = np.lexsort((np.arange(n_regions), -area))
     ids = np.empty(n_regions, np.int64)
     ids[order] = np.arange(1, n_regions + 1)
