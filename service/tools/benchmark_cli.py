@@ -156,7 +156,7 @@ def _bench(args: argparse.Namespace) -> int:
                                         repeat=args.repeat, http=args.http, url=args.url,
                                         workers=args.workers)
         requestpath.print_table(rows, repeat=args.repeat)
-        out["request_path"] = {"repeat": args.repeat, "maps": {r.name: r.seconds for r in rows}}
+        out["request_path"] = requestpath.to_json(rows, repeat=args.repeat)
     if args.scaling:
         points = [(1, 0.4), (1, 0.1), (2, 0.05), (4, 0.1), (10, 0.2), (10, 0.1), (6, 0.05)]
         rows_s = bench.scaling(points)

@@ -1,11 +1,16 @@
-"""Regenerate the parameter tables of README.md from the registry: ``python -m service.tools.readme``.
+"""Regenerate the generated tables of README.md: ``python -m service.tools.readme [README] [--speed FILE]``.
 
-The tables sit between ``<!-- params:start -->`` and ``<!-- params:end -->``; the rest
-of the README is left as it is.
+The parameter tables (from the registry) sit between ``<!-- params:start -->`` and
+``<!-- params:end -->``; the speed table sits between ``<!-- speed:start -->`` and
+``<!-- speed:end -->`` and is rewritten only with ``--speed FILE``, the file
+``regionmap bench DATASET_DIR --json FILE`` wrote (figures are measured, not derived). The
+rest of the README is left as it is.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -16,6 +21,7 @@ from ..params import LOAD_PARAMS, OUTPUT_PARAMS, describe_range, method_params
 __all__ = ["parameter_tables", "main"]
 
 START, END = "<!-- params:start -->", "<!-- params:end -->"
+SPEED_START, SPEED_END = "<!-- speed:start -->", "<!-- speed:end -->"
 
 
 def _cell(text: object) -> str:
@@ -48,16 +54,38 @@ def parameter_tables() -> str:
     return "\n".join(lines)
 
 
+def _replace_block(text: str, start: str, end: str, body: str) -> str | None:
+    """``text`` with what lies between ``start`` and ``end`` replaced by ``body``; None without them."""
+    if start not in text or end not in text:
+        return None
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    return f"{head}{start}\n{body}\n{end}{tail}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    path = Path(argv[0]) if argv else Path(__file__).resolve().parents[2] / "README.md"
+    parser = argparse.ArgumentParser(prog="python -m service.tools.readme")
+    parser.add_argument("readme", nargs="?", type=Path,
+                        default=Path(__file__).resolve().parents[2] / "README.md")
+    parser.add_argument("--speed", type=Path, metavar="FILE",
+                        help="the JSON of `regionmap bench DATASET_DIR --json FILE`: rewrite the speed table")
+    args = parser.parse_args(argv)
+    path: Path = args.readme
+    blocks = [(START, END, parameter_tables(), "parameter tables")]
+    if args.speed is not None:
+        from .requestpath import markdown_table
+
+        bench = json.loads(args.speed.read_text())["request_path"]
+        blocks.append((SPEED_START, SPEED_END, markdown_table(bench), "speed table"))
     text = path.read_text()
-    if START not in text or END not in text:
-        print(f"{path}: no {START} ... {END} block", file=sys.stderr)
-        return 1
-    head, rest = text.split(START, 1)
-    _, tail = rest.split(END, 1)
-    path.write_text(f"{head}{START}\n{parameter_tables()}\n{END}{tail}")
-    print(f"updated the parameter tables of {path}")
+    for start, end, body, what in blocks:
+        replaced = _replace_block(text, start, end, body)
+        if replaced is None:
+            print(f"{path}: no {start} ... {end} block", file=sys.stderr)
+            return 1
+        text = replaced
+        print(f"updated the {what} of {path}")
+    path.write_text(text)
     return 0
 
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import os
 import statistics
 import time
 import urllib.parse
@@ -38,7 +39,7 @@ from service.settings import Settings
 from .benchmark import find_maps
 
 __all__ = ["MapTimings", "STAGE_LABELS", "in_process", "over_http", "request_path", "stage_table",
-           "print_table"]
+           "print_table", "to_json", "from_json", "markdown_table"]
 
 RESOLUTION = "0.05"  # m/pixel of the benchmark maps (their README); the query a user adds
 HIGHLIGHT = "office_g"  # the largest map (2050 x 2314 px)
@@ -251,3 +252,31 @@ def print_table(rows: Sequence[MapTimings], *, repeat: int) -> None:
     if any("http_same_body" in r.seconds for r in rows):
         print("HTTP answers: the in-process GeoJSON byte for byte" if not same
               else f"HTTP answers differ from the in-process GeoJSON for {same}")
+
+
+def to_json(rows: Sequence[MapTimings], *, repeat: int) -> dict[str, Any]:
+    """What ``regionmap bench --json`` keeps of the table: seconds per stage and map, and the conditions."""
+    load_1, load_5, _ = os.getloadavg()
+    return {"repeat": repeat, "load_average": [load_1, load_5], "maps": {r.name: r.seconds for r in rows}}
+
+
+def from_json(doc: Mapping[str, Any]) -> list[MapTimings]:
+    """The rows of :func:`to_json`'s document."""
+    return [MapTimings(name, 0, dict(seconds), b"") for name, seconds in doc["maps"].items()]
+
+
+def markdown_table(doc: Mapping[str, Any]) -> str:
+    """The README's speed table from :func:`to_json`'s document: stage, median, office_g, max (ms)."""
+    rows = from_json(doc)
+    median, big = load_ratios(rows)
+    load_1, load_5 = doc["load_average"]
+    lines = [f"`regionmap bench DATASET_DIR` on the {len(rows)} plain maps, best of {doc['repeat']}, ms "
+             f"(load average {load_1:.1f} / {load_5:.1f} over 1 / 5 min on this 2-core machine while it "
+             "ran):",
+             "", f"| stage | median | {HIGHLIGHT} | max |", "|---|---|---|---|"]
+    for _, label, med, at_big, worst in stage_table(rows):
+        name = label.strip().replace("|", "\\|")
+        name = f"&nbsp;&nbsp;{name}" if label.startswith("  ") else name
+        lines.append(f"| {name} | {1000 * med:.1f} | {1000 * at_big:.1f} | {1000 * worst:.1f} |")
+    lines += ["", f"Load over the bare decode: median x{median:.2f}, {HIGHLIGHT} x{big:.2f}."]
+    return "\n".join(lines)
