@@ -52,3 +52,24 @@ def test_load_ratio_is_load_over_bare_decode():
 ])
 def test_query_is_what_a_user_posts(params, query):
     assert query_of(params) == query
+
+
+def test_markdown_table_and_the_readme_block(tmp_path):
+    import json
+
+    from service.tools import readme
+    from service.tools.requestpath import markdown_table, to_json
+
+    doc = to_json(ROWS, repeat=3)
+    table = markdown_table(doc)
+    assert "| load (decode + map_server pixel rules) | 3.0 | 6.0 | 6.0 |" in table
+    assert "| &nbsp;&nbsp;quadtree (free window, clutter, decomposition) | 8.0 | 20.0 | 20.0 |" in table
+    assert "best of 3" in table and "Load over the bare decode: median x1.50, office_g x1.50." in table
+    page = tmp_path / "README.md"
+    page.write_text("top\n<!-- params:start -->\nold\n<!-- params:end -->\nmid\n<!-- speed:start -->\nold\n"
+                    "<!-- speed:end -->\nend\n")
+    (tmp_path / "bench.json").write_text(json.dumps({"request_path": doc}))
+    assert readme.main([str(page), "--speed", str(tmp_path / "bench.json")]) == 0
+    text = page.read_text()
+    assert f"<!-- speed:start -->\n{table}\n<!-- speed:end -->\nend\n" in text and "\nold\n" not in text
+    assert readme.main([str(page)]) == 0 and table in page.read_text()  # measured figures are kept
