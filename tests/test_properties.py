@@ -30,7 +30,7 @@ from segmentation.grid import FREE, OCCUPIED, UNKNOWN
 # No explain phase: it imports libcst, whose DeprecationWarning the suite turns into an error.
 _PHASES = [Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink]
 _SETTINGS = settings(
-    max_examples=int(os.environ.get("REGIONMAP_HYPOTHESIS_EXAMPLES", "150")),
+    max_examples=int(os.environ.get("REGIONMAP_TEST_HYPOTHESIS_EXAMPLES", "150")),
     deadline=None,  # the first spectral call pays for scipy's imports
     suppress_health_check=[HealthCheck.too_slow],
     phases=_PHASES,

@@ -1,7 +1,7 @@
 """Schemathesis against the service's own OpenAPI schema: no 5xx, no answer outside the schema.
 
 Every operation of ``/openapi.json`` gets generated requests, valid and invalid (bounded:
-``REGIONMAP_SCHEMATHESIS_EXAMPLES`` per operation, default 25, derandomized), and every
+``REGIONMAP_TEST_SCHEMATHESIS_EXAMPLES`` per operation, default 25, derandomized), and every
 answer is checked against what the schema declares: status code, content type,
 headers, body. The app runs in-process (ASGI) with its worker pool, started once.
 
@@ -25,7 +25,7 @@ from hypothesis import HealthCheck, Phase, settings  # noqa: E402
 from service.app import create_app  # noqa: E402
 from service.settings import Settings  # noqa: E402
 
-_EXAMPLES = int(os.environ.get("REGIONMAP_SCHEMATHESIS_EXAMPLES", "25"))
+_EXAMPLES = int(os.environ.get("REGIONMAP_TEST_SCHEMATHESIS_EXAMPLES", "25"))
 
 # Small limits keep generated maps cheap (a 413 is declared in the schema too); a fresh store per
 # run, so that the same requests meet the same state.

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import pytest
 
 from service.settings import Settings, SettingsError
+
+TESTS = Path(__file__).resolve().parents[1]
 
 
 def test_defaults() -> None:
@@ -76,3 +81,16 @@ def test_create_app_reads_the_environment_when_called(monkeypatch: pytest.Monkey
     monkeypatch.setenv("REGIONMAP_MAX_PIXELS", "many")
     with pytest.raises(SettingsError, match="REGIONMAP_MAX_PIXELS"):
         create_app()
+
+
+def test_the_variables_the_tests_read_are_test_variables_the_server_ignores() -> None:
+    # one rule: a variable only the test suite reads is REGIONMAP_TEST_*, which Settings skips,
+    # so setting it (as a skip message says) never stops a server the tests start
+    read = set()
+    for path in TESTS.rglob("*.py"):
+        read |= set(re.findall(r"environ(?:\.get)?[(\[]\s*\"(REGIONMAP_\w+)\"", path.read_text()))
+    settings = {f"REGIONMAP_{f.upper()}" for f in Settings.__dataclass_fields__}
+    test_only = sorted(read - settings)
+    assert "REGIONMAP_TEST_IPA_DIR" in test_only, test_only
+    assert all(v.startswith("REGIONMAP_TEST_") for v in test_only), test_only
+    assert Settings.from_env(dict.fromkeys(test_only, "x")) == Settings()

@@ -10,12 +10,12 @@ from pathlib import Path
 
 import pytest
 
-IPA = Path(os.environ.get("REGIONMAP_IPA_DIR", Path(__file__).resolve().parents[4] / "shared/datasets/ipa"))
+IPA = Path(os.environ.get("REGIONMAP_TEST_IPA_DIR", Path(__file__).resolve().parents[4] / "shared/datasets/ipa"))
 
 
 needs_ipa = pytest.mark.skipif(
     not (IPA / "office_a_gt_segmentation.png").exists(),
-    reason=f"benchmark maps not found at {IPA} (set REGIONMAP_IPA_DIR)",
+    reason=f"benchmark maps not found at {IPA} (set REGIONMAP_TEST_IPA_DIR)",
 )
 
 
