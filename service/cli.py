@@ -58,6 +58,30 @@ def _help(text: str) -> str:
     return text.replace("%", "%%")
 
 
+def _typed_text(kind: type, nullable: bool) -> Any:
+    """An argparse ``type``: the text as given, once it reads as ``kind`` (an int, a float).
+
+    A value that is not even of the option's type is a malformed command line (exit 2); the
+    range, which may depend on the method, is checked with the rest of the parameters (exit 1).
+    """
+    what = {int: "an integer", float: "a number"}[kind]
+
+    def check(text: str) -> str:
+        if nullable and text.strip().lower() in ("", "none", "null"):
+            return text
+        try:
+            kind(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+        return text
+
+    return check
+
+
+def _option_type(kind: type, nullable: bool) -> Any:
+    return _typed_text(kind, nullable) if kind in (int, float) else None
+
+
 def _add_param_options(parser: argparse.ArgumentParser) -> None:
     """The method, output and load parameters as options, generated from the registry."""
     names = sorted(METHODS)
@@ -66,7 +90,10 @@ def _add_param_options(parser: argparse.ArgumentParser) -> None:
                        help=f"segmentation method, one of {names}; default {DEFAULT_METHOD}")
     for name, variants in method_params().items():
         kind = variants[0][0].kind
+        kinds = {p.kind for p, _ in variants}
+        nullable = any(p.nullable for p, _ in variants)
         group.add_argument(_flag(name), dest=name, metavar=kind.__name__.upper(),
+                           type=_option_type(kind, nullable) if len(kinds) == 1 else None,
                            default=argparse.SUPPRESS, help=_help(describe_variants(variants)))
     _add_options(parser.add_argument_group("output"), OUTPUT_PARAMS)
     load = parser.add_argument_group("bare images only (a map YAML or OccupancyGrid JSON carries its own)")
@@ -82,7 +109,7 @@ def _add_options(group: Any, params: Sequence[Any]) -> None:
         else:
             metavar = "X,Y,YAW" if p.name == "origin" else None
             group.add_argument(_flag(p.name), dest=p.name, metavar=metavar, default=argparse.SUPPRESS,
-                               help=_help(describe_param(p)))
+                               type=_option_type(p.kind, p.nullable), help=_help(describe_param(p)))
 
 
 def _param_texts(args: argparse.Namespace) -> list[tuple[str, str]]:

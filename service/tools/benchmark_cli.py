@@ -83,7 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     be.add_argument("--scaling", action="store_true")
     be.add_argument("--stability", action="store_true")
     be.add_argument("--json", type=Path, metavar="FILE")
-    be.set_defaults(run=_bench)
+    be.set_defaults(run=_bench, parser=be)
 
 
 def _evaluate(args: argparse.Namespace) -> int:
@@ -136,6 +136,11 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    if args.stability and args.dataset is None:
+        args.parser.error("--stability needs DATASET_DIR")
+    if args.dataset is None and not args.scaling:
+        # nothing to measure: say what to give rather than print nothing and succeed
+        args.parser.error("give DATASET_DIR (stage timings, --stability) and/or --scaling")
     params = _params(args.param)
     out: dict[str, Any] = {}
     if args.dataset is not None:

@@ -77,7 +77,7 @@ def test_render(tmp_path: Path) -> None:
     ("args", "message"),
     [
         (["segment", "missing.yaml"], "not found: missing.yaml"),
-        (["segment", "{samples}/floorplan.yaml", "--threshold", "abc"], "threshold must be a number"),
+        (["segment", "{samples}/floorplan.yaml", "--threshold", "5"], "threshold must be a number in [0.01, 1]"),  # noqa: E501
         (["segment", "{samples}/floorplan.yaml", "--method", "nope"], "unknown method 'nope'"),
         (["segment", "{samples}/floorplan.yaml", "--resolution", "0.1"], "bare image only"),
         (["segment", "{samples}/floorplan.yaml", "--k", "3"], "'k' belongs to method(s) ['spectral']"),
@@ -94,9 +94,26 @@ def test_bad_input_is_one_line_and_exit_1(args: list[str], message: str) -> None
     assert "Traceback" not in r.stderr
 
 
-def test_bad_command_line_is_exit_2() -> None:
-    r = run("segment", str(SAMPLES / "floorplan.yaml"), "--no-such-option")
-    assert r.returncode == 2 and "unrecognized arguments" in r.stderr
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["segment", "{samples}/floorplan.yaml", "--no-such-option"], "unrecognized arguments"),
+        (["segment", "{samples}/floorplan.yaml", "--method", "spectral", "--k", "abc"],
+         "argument --k: must be an integer, got 'abc'"),
+        (["segment", "{samples}/floorplan.yaml", "--threshold", "abc"],
+         "argument --threshold: must be a number, got 'abc'"),
+        (["render", "{samples}/floorplan.pgm", "-o", "x.png", "--resolution", "fine"],
+         "argument --resolution: must be a number, got 'fine'"),
+        (["bench"], "give DATASET_DIR (stage timings, --stability) and/or --scaling"),
+        (["bench", "--stability"], "--stability needs DATASET_DIR"),
+        (["bench", "--k", "abc"], "unrecognized arguments: --k"),
+    ],
+)
+def test_bad_command_line_is_usage_and_exit_2(args: list[str], message: str) -> None:
+    r = run(*(a.format(samples=SAMPLES) for a in args))
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert r.stderr.startswith("usage: regionmap") and message in r.stderr, r.stderr
+    assert r.stdout == ""
 
 
 def test_help_speaks_ros() -> None:

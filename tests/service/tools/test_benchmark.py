@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-IPA = Path(os.environ.get("REGIONMAP_TEST_IPA_DIR", Path(__file__).resolve().parents[4] / "shared/datasets/ipa"))
+IPA = Path(os.environ.get("REGIONMAP_TEST_IPA_DIR",
+                          Path(__file__).resolve().parents[4] / "shared/datasets/ipa"))
 
 
 needs_ipa = pytest.mark.skipif(
