@@ -43,6 +43,7 @@ def map_public(info: MapInfo) -> dict[str, Any]:
         "params": info.params,
         "n_regions": info.n_regions,
         "n_named": info.n_named,
+        "warnings": list(info.warnings),
         "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png"},
     }
 

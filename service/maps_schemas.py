@@ -54,6 +54,10 @@ class MapPublic(BaseModel):
     params: dict[str, Any]
     n_regions: int
     n_named: int = Field(description="regions with a name or a category")
+    warnings: list[str] = Field(
+        description="what loading the map noticed (a map_saver image's gray 205 kept unknown, YAML keys "
+                    "ignored), as regionmap.warnings of POST /v1/segment"
+    )
     links: dict[str, str]
 
 

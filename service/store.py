@@ -164,6 +164,8 @@ class _Map(_Base):
     origin_yaw: Mapped[float] = mapped_column(Float)
     source: Mapped[str] = mapped_column(String(40))
     cells: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    # what loading the map noticed (OccupancyGrid.warnings), answered with the map and its exports
+    warnings: Mapped[list[str]] = mapped_column(JSON, server_default="[]")
 
 
 class _Segmentation(_Base):
@@ -220,6 +222,7 @@ class MapInfo:
     n_regions: int
     n_named: int
     next_region_id: int
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -320,7 +323,8 @@ def _encode_grid(grid: OccupancyGrid) -> bytes:
 
 def _decode_grid(row: _Map) -> OccupancyGrid:
     cells = np.frombuffer(zlib.decompress(row.cells), dtype=np.int8).reshape(row.height, row.width)
-    return OccupancyGrid(cells, row.resolution, (row.origin_x, row.origin_y, row.origin_yaw))
+    return OccupancyGrid(cells, row.resolution, (row.origin_x, row.origin_y, row.origin_yaw),
+                         warnings=tuple(row.warnings or ()))
 
 
 def _sqlite_setup(engine: Engine) -> None:
@@ -379,6 +383,7 @@ def _map_info(row: _Map, seg: _Segmentation, n_named: int) -> MapInfo:
         n_regions=seg.n_regions,
         n_named=n_named,
         next_region_id=row.next_region_id,
+        warnings=tuple(row.warnings or ()),
     )
 
 
@@ -537,6 +542,7 @@ class Store:
                 origin_yaw=grid.origin[2],
                 source=source,
                 cells=_encode_grid(grid),
+                warnings=list(grid.warnings),
             )
             s.add(row)
             s.flush()

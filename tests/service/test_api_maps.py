@@ -523,3 +523,29 @@ def test_page_is_served(client: TestClient) -> None:
     for asset in ("/static/app.js", "/static/style.css"):
         assert client.get(asset).status_code == 200
     assert "http" not in "".join(ln for ln in r.text.splitlines() if "src=" in ln or "href=" in ln)  # no CDN
+
+
+def test_load_warnings_are_kept_with_the_map(client: TestClient) -> None:
+    # a key map_server does not read: the map is stored, and the warning stays with it
+    text = (SAMPLES / "floorplan.yaml").read_text() + "resolutoin: 1\n"
+    files = {"yaml": ("floorplan.yaml", text.encode()),
+             "image": ("floorplan.pgm", (SAMPLES / "floorplan.pgm").read_bytes())}
+    r = client.post("/v1/maps?name=typo", files=files)
+    assert r.status_code == 201, r.text
+    created = r.json()
+    (warning,) = created["warnings"]
+    assert "['resolutoin']" in warning
+    got = client.get(f"/v1/maps/{created['id']}").json()
+    assert got["warnings"] == [warning]
+    assert client.get(f"/v1/maps/{created['id']}/regions").json()["regionmap"]["warnings"] == [warning]
+    listed = {m["id"]: m for m in client.get("/v1/maps?limit=1000").json()["maps"]}
+    assert listed[created["id"]]["warnings"] == [warning]
+    # an edit keeps the map's warnings (the grid they describe is the same)
+    etag = client.get(f"/v1/maps/{created['id']}").headers["ETag"]
+    ids = sorted(f["id"] for f in client.get(f"/v1/maps/{created['id']}/regions").json()["features"]
+                 if f["properties"]["kind"] == "region")
+    merged = client.post(f"/v1/maps/{created['id']}/regions/merge", json={"regions": ids[:2]},
+                         headers={"If-Match": etag})
+    assert merged.status_code == 200, merged.text
+    assert client.get(f"/v1/maps/{created['id']}").json()["warnings"] == [warning]
+    assert upload(client)["warnings"] == []
