@@ -14,7 +14,9 @@ time. Each map ``NAME`` produces:
 * ``NAME.pgm``: binary PGM (P5) as ``map_saver`` writes it: 254 free, 0 occupied,
   205 unknown;
 * ``NAME_gt.png``: 8-bit ground-truth labels, one value per room (1, 2, ...), 0 on
-  walls, clutter, door gaps and unknown space; same size and row order as the PGM.
+  walls, clutter, door gaps and unknown space; same size and row order as the PGM;
+* for ``floorplan`` also ``NAME.png`` (the map image as a PNG) and ``NAME.json`` (the map as a
+  nav_msgs/OccupancyGrid message in JSON, rows bottom first as the message has them).
 
 Drawing happens in grid order (row 0 = bottom of the map, as in
 nav_msgs/OccupancyGrid); the images are flipped once, when written.
@@ -23,6 +25,7 @@ nav_msgs/OccupancyGrid); the images are flipped once, when written.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -236,15 +239,51 @@ def _png(labels: NDArray[np.uint8]) -> bytes:
     return buf.tobytes()
 
 
+def _map_png(img: NDArray[np.uint8]) -> bytes:
+    """The map image as map_saver's PNG: the same pixels as the PGM."""
+    return _png(img)
+
+
+def _occupancy_grid_json(name: str, img: NDArray[np.uint8], origin: tuple[float, float, float]) -> bytes:
+    """The map as a nav_msgs/OccupancyGrid message in JSON (rosbridge's form): ``data`` row-major from
+    cell (0, 0), row 0 at the bottom of the map (the grid order, not the image's), -1 unknown,
+    0 free, 100 occupied; yaw as a quaternion about z."""
+    cells = np.full(img.shape, -1, dtype=np.int64)
+    cells[img == FREE_PX] = 0
+    cells[img == OCCUPIED_PX] = 100
+    ox, oy, yaw = origin
+    doc = {
+        "header": {"frame_id": "map"},
+        "info": {
+            "resolution": RESOLUTION,
+            "width": int(img.shape[1]),
+            "height": int(img.shape[0]),
+            "origin": {"position": {"x": ox, "y": oy, "z": 0.0},
+                       "orientation": {"x": 0.0, "y": 0.0, "z": float(np.sin(yaw / 2)),
+                                       "w": float(np.cos(yaw / 2))}},
+        },
+        "data": cells.ravel().tolist(),
+    }
+    return (json.dumps(doc, separators=(",", ":")) + "\n").encode()
+
+
+# the maps also written as a bare PNG and as an OccupancyGrid JSON message (the README's examples)
+OTHER_FORMATS = ("floorplan",)
+
+
 def render(name: str) -> dict[str, bytes]:
     """The files of one sample map, by file name."""
     draw, origin = MAPS[name]
     plan = draw()
-    return {
+    files = {
         f"{name}.yaml": _yaml(name, origin),
         f"{name}.pgm": _pgm(plan.img),
         f"{name}_gt.png": _png(plan.gt),
     }
+    if name in OTHER_FORMATS:
+        files[f"{name}.png"] = _map_png(plan.img)
+        files[f"{name}.json"] = _occupancy_grid_json(name, plan.img, origin)
+    return files
 
 
 def write_all(out: Path) -> list[Path]:

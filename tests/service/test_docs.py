@@ -7,6 +7,7 @@ from pathlib import Path
 
 from service.params import LOAD_PARAMS, OUTPUT_PARAMS, method_params
 from service.settings import Settings
+from service.tools.readme import END, START, parameter_tables
 
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
@@ -18,12 +19,17 @@ def test_readme_opens_with_the_two_commands() -> None:
     assert blocks[1].strip() == "pip install -e '.[test]' && python -m pytest"
 
 
-def test_readme_lists_every_parameter_and_setting() -> None:
+def test_readme_parameter_tables_are_the_generated_ones() -> None:
+    # exactly: a row missing, added by hand or out of date is a difference
+    block = README.split(START, 1)[1].split(END, 1)[0]
+    assert block.strip("\n") == parameter_tables(), "run python -m service.tools.readme"
     names = [*method_params(), *(p.name for p in OUTPUT_PARAMS), *(p.name for p in LOAD_PARAMS)]
-    missing = [n for n in names if f"`{n}`" not in README]
-    assert not missing, f"README lacks {missing}: run python -m service.tools.readme"
+    assert all(f"| `{n}` |" in block for n in names)
+
+
+def test_readme_lists_every_setting() -> None:
     for field in Settings.__dataclass_fields__:
-        assert f"REGIONMAP_{field.upper()}" in README
+        assert f"| `REGIONMAP_{field.upper()}` |" in README
 
 
 def test_readme_keeps_the_benchmark_placeholder() -> None:
