@@ -1,4 +1,4 @@
-"""Every ``curl`` and ``regionmap segment|render`` example of the README, run as written against a live server.
+"""Every ``curl`` and ``regionmap segment|render`` example of the README, run as written (live server).
 
 The examples are taken from the README's ``sh`` blocks (a line ending in ``\\`` continues on the
 next), run by bash from a folder that holds the repository's ``sample_maps/`` (as from the
@@ -18,7 +18,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
 from _server import ROOT, ServerProcess
 
 README = (ROOT / "README.md").read_text()

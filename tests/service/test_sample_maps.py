@@ -31,7 +31,8 @@ def _generator():
 def test_regenerating_gives_identical_bytes(tmp_path: Path) -> None:
     written = _generator().write_all(tmp_path)
     assert sorted(p.name for p in written) == sorted(
-        f"{n}{suffix}" for n in NAMES for suffix in (".yaml", ".pgm", "_gt.png")
+        [f"{n}{suffix}" for n in NAMES for suffix in (".yaml", ".pgm", "_gt.png")]
+        + ["floorplan.png", "floorplan.json"]
     )
     for path in written:
         same = path.read_bytes() == (SAMPLES / path.name).read_bytes()
@@ -77,3 +78,15 @@ def test_sample_map_loads_with_ground_truth(name: str, size_m: tuple[float, floa
     assert gt.shape == grid.shape
     assert sorted(np.unique(gt[gt > 0]).tolist()) == list(range(1, rooms + 1))
     assert grid.free[gt > 0].all(), "ground-truth rooms cover free cells only"
+
+
+def test_the_other_forms_of_the_floor_plan_are_the_same_map() -> None:
+    # the OccupancyGrid JSON has row 0 at the bottom, as nav_msgs has it; the loaders flip the images
+    from segmentation import LoadParameters
+
+    grid = load_map(SAMPLES / "floorplan.yaml")
+    as_json = load_map(SAMPLES / "floorplan.json")
+    assert np.array_equal(as_json.cells, grid.cells)
+    assert (as_json.resolution, as_json.origin) == (grid.resolution, grid.origin)
+    as_png = load_map(SAMPLES / "floorplan.png", LoadParameters(resolution=0.05, origin=(-1.0, -1.0, 0.0)))
+    assert np.array_equal(as_png.cells, grid.cells)
