@@ -15,6 +15,11 @@ pieces cut off on the way join a large part along their strongest link (or, wher
 the tree does not link them, the part they share the longest boundary with), as
 ``segment`` does with its noise. (Splitting at a given threshold is
 ``segmentation.resegment(seg, threshold=..., region=...)``.)
+
+Splitting along a line (:func:`split_along_line`) follows the person instead: the line is
+rasterised onto the grid, the region's cells minus the line's fall apart into connected
+pieces, the line's own cells go to a piece beside them, and pieces smaller than
+``min_region_m2`` join the piece they share the longest boundary with.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.ndimage as ndi
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
@@ -35,7 +41,7 @@ from .raster import fill_free
 from .result import Segmentation
 from .unionfind import UnionFind
 
-__all__ = ["merge_regions", "split_region"]
+__all__ = ["merge_regions", "split_region", "split_along_line", "line_cells"]
 
 
 def _relabel(seg: Segmentation, leaf_tmp: NDArray[np.int64], raster_tmp: NDArray[np.int64]) -> Segmentation:
@@ -248,3 +254,127 @@ def split_region(seg: Segmentation, region_id: int, *, min_region_m2: float | No
     rlut = np.concatenate([[NO_REGION], np.where(joined == 0, index, seg.n_regions + joined - 1) + 1])
     raster_tmp = np.where(raster > 0, rlut[raster], seg.label_raster)
     return _relabel(seg, tmp, raster_tmp)
+
+
+def line_cells(xy_cells: NDArray[np.float64], shape: tuple[int, int]) -> NDArray[np.bool_]:
+    """The grid cells a polyline passes through, as a mask of ``shape``.
+
+    Parameters
+    ----------
+    xy_cells : ndarray of float64, shape (n, 2)
+        Vertices in grid coordinates (cells; ``x`` along columns, ``y`` along rows, the
+        conventions of :mod:`segmentation.grid`), n >= 2.
+    shape : (int, int)
+        ``(height, width)`` of the grid.
+
+    Returns
+    -------
+    ndarray of bool, shape ``shape``
+        Every cell a segment of the line crosses (sampled at a quarter of a cell, so
+        consecutive cells share an edge or a corner: the line is never crossed by a
+        4-connected path). Parts outside the grid are dropped.
+    """
+    mask = np.zeros(shape, dtype=bool)
+    for (x0, y0), (x1, y1) in zip(xy_cells[:-1], xy_cells[1:], strict=True):
+        n = int(np.ceil(4 * max(abs(x1 - x0), abs(y1 - y0)))) + 1
+        s = np.linspace(0.0, 1.0, n + 1)
+        cols = np.floor(x0 + s * (x1 - x0)).astype(np.int64)
+        rows = np.floor(y0 + s * (y1 - y0)).astype(np.int64)
+        inside = (rows >= 0) & (rows < shape[0]) & (cols >= 0) & (cols < shape[1])
+        mask[rows[inside], cols[inside]] = True
+    return mask
+
+
+def _leaf_parts(seg: Segmentation, leaves: NDArray[np.int64], raster: NDArray[np.int32],
+                n_parts: int) -> NDArray[np.int64]:
+    """Part of each leaf of the region: the one holding most of its cells; every part gets a leaf."""
+    lv = seg.leaves
+    share = np.zeros((len(leaves), n_parts), np.int64)
+    for i, k in enumerate(leaves.tolist()):
+        r, c, s = int(lv.row[k]), int(lv.col[k]), int(lv.size[k])
+        share[i] = np.bincount(raster[r : r + s, c : c + s].ravel(), minlength=n_parts + 1)[1:]
+    part = np.argmax(share, axis=1)
+    # a part narrower than a leaf holds no leaf's majority: it takes the leaf with most cells in it
+    for p in range(n_parts):
+        if not np.any(part == p):
+            counts = np.bincount(part, minlength=n_parts)
+            free = counts[part] > 1
+            candidates = np.flatnonzero(free & (share[:, p] > 0))
+            if len(candidates):
+                part[candidates[np.argmax(share[candidates, p])]] = p
+    return part.astype(np.int64)
+
+
+def split_along_line(
+    seg: Segmentation,
+    region_id: int,
+    *,
+    line_xy_m: NDArray[np.float64] | Sequence[Sequence[float]],
+    min_region_m2: float | None = None,
+) -> Segmentation:
+    """Split one region where a drawn line crosses it; the other regions stay as they are.
+
+    Parameters
+    ----------
+    seg : Segmentation
+    region_id : int
+        The region to split.
+    line_xy_m : array-like of float, shape (n, 2), keyword-only
+        The line's vertices in the map frame (metres), n >= 2.
+    min_region_m2 : float, optional, keyword-only
+        Smallest part (m^2); smaller pieces join the part they share the longest
+        boundary with. Default: the segmentation's ``min_region_m2``.
+
+    Returns
+    -------
+    Segmentation
+        One region more per part beyond the first; the part that holds more than half of
+        the region keeps its id (:func:`segmentation.carryover.derived_ids`), the others get
+        new ids. The label raster follows the line exactly; each quadtree leaf the line
+        cuts belongs to the part holding most of its cells.
+
+    Raises
+    ------
+    ParameterError
+        An unknown id, a line with fewer than two finite vertices, a line that does not
+        cross the region, or one that leaves fewer than two parts of at least
+        ``min_region_m2``.
+    """
+    index = seg.index_of(region_id)
+    xy = np.asarray(line_xy_m, dtype=np.float64)
+    if xy.ndim != 2 or xy.shape[0] < 2 or xy.shape[1] != 2 or not np.isfinite(xy).all():
+        raise ParameterError(f"the line needs two or more finite (x, y) vertices, got shape {xy.shape}")
+    mask = seg.label_raster == index + 1
+    cut = line_cells(seg.grid.map_to_grid(xy), mask.shape) & mask
+    if not cut.any():
+        raise ParameterError(f"the line does not cross region {region_id}")
+    pieces, n_pieces = ndi.label(mask & ~cut)
+    min_area = float(seg.params.get("min_region_m2", 0.0) if min_region_m2 is None else min_region_m2)
+    raster = fill_free(pieces.astype(np.int32), mask, max_steps=8)
+    left = mask & (raster == NO_REGION)
+    if left.any():  # a region cell the pieces do not reach (the line ran along a thin strip of it)
+        raster[left] = int(np.argmax(np.bincount(raster[mask], minlength=n_pieces + 1)[1:])) + 1
+    res = seg.grid.resolution
+    area = np.bincount(raster.ravel(), minlength=n_pieces + 1)[1:].astype(np.float64) * res * res
+    joined = merge_small_regions(np.arange(n_pieces, dtype=np.int64), area,
+                                 _boundaries(raster, n_pieces, res), min_area)
+    n_parts = int(joined.max()) + 1 if n_pieces else 0
+    if n_parts < 2:
+        raise ParameterError(
+            f"the line does not split region {region_id} into two parts of at least {min_area:g} m^2: "
+            "draw it from wall to wall across the region"
+        )
+    raster = np.where(raster > 0, np.concatenate([[0], joined + 1])[raster], 0).astype(np.int32)
+    leaves = np.flatnonzero(seg.leaf_labels == index)
+    part = _leaf_parts(seg, leaves, raster, n_parts)
+    if len(np.unique(part)) < n_parts:
+        raise ParameterError(
+            f"the line splits region {region_id} into parts narrower than its quadtree cells; "
+            "re-segment with a smaller min_cell_m first"
+        )
+    # part 0 keeps the region's index; the others become new regions past the end
+    tmp = seg.leaf_labels.copy()
+    tmp[leaves] = np.where(part == 0, index, seg.n_regions + part - 1)
+    rlut = np.concatenate([[NO_REGION], np.where(np.arange(n_parts) == 0, index,
+                                                 seg.n_regions + np.arange(n_parts) - 1) + 1])
+    return _relabel(seg, tmp, np.where(raster > 0, rlut[raster], seg.label_raster))

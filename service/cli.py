@@ -79,7 +79,7 @@ def _typed_text(kind: type, nullable: bool) -> Any:
 
 
 def _option_type(kind: type, nullable: bool) -> Any:
-    return _typed_text(kind, nullable) if kind in (int, float) else None
+    return _typed_text(kind, nullable) if kind in (int, float) else str
 
 
 def _add_param_options(parser: argparse.ArgumentParser) -> None:
@@ -93,7 +93,7 @@ def _add_param_options(parser: argparse.ArgumentParser) -> None:
         kinds = {p.kind for p, _ in variants}
         nullable = any(p.nullable for p, _ in variants)
         group.add_argument(_flag(name), dest=name, metavar=kind.__name__.upper(),
-                           type=_option_type(kind, nullable) if len(kinds) == 1 else None,
+                           type=_option_type(kind, nullable) if len(kinds) == 1 else str,
                            default=argparse.SUPPRESS, help=_help(describe_variants(variants)))
     _add_options(parser.add_argument_group("output"), OUTPUT_PARAMS)
     load = parser.add_argument_group("bare images only (a map YAML or OccupancyGrid JSON carries its own)")
