@@ -275,7 +275,11 @@ def line_cells(xy_cells: NDArray[np.float64], shape: tuple[int, int]) -> NDArray
         4-connected path). Parts outside the grid are dropped.
     """
     mask = np.zeros(shape, dtype=bool)
-    for (x0, y0), (x1, y1) in zip(xy_cells[:-1], xy_cells[1:], strict=True):
+    for start, end in zip(xy_cells[:-1], xy_cells[1:], strict=True):
+        clipped = _clip(start, end, (-1.0, -1.0, shape[1] + 1.0, shape[0] + 1.0))
+        if clipped is None:
+            continue
+        (x0, y0), (x1, y1) = clipped
         n = int(np.ceil(4 * max(abs(x1 - x0), abs(y1 - y0)))) + 1
         s = np.linspace(0.0, 1.0, n + 1)
         cols = np.floor(x0 + s * (x1 - x0)).astype(np.int64)
@@ -283,6 +287,27 @@ def line_cells(xy_cells: NDArray[np.float64], shape: tuple[int, int]) -> NDArray
         inside = (rows >= 0) & (rows < shape[0]) & (cols >= 0) & (cols < shape[1])
         mask[rows[inside], cols[inside]] = True
     return mask
+
+
+def _clip(a: NDArray[np.float64], b: NDArray[np.float64], box: tuple[float, float, float, float]
+          ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The part of segment a-b inside ``box`` (x0, y0, x1, y1), Liang-Barsky; None if none is."""
+    lo, hi = 0.0, 1.0
+    d = b - a
+    sides = ((-d[0], a[0] - box[0]), (d[0], box[2] - a[0]), (-d[1], a[1] - box[1]), (d[1], box[3] - a[1]))
+    for p, q in sides:
+        if p == 0:
+            if q < 0:
+                return None
+            continue
+        r = q / p
+        if p < 0:
+            lo = max(lo, r)
+        else:
+            hi = min(hi, r)
+        if lo > hi:
+            return None
+    return a + lo * d, a + hi * d
 
 
 def _leaf_parts(seg: Segmentation, leaves: NDArray[np.int64], raster: NDArray[np.int32],
@@ -345,7 +370,10 @@ def split_along_line(
     if xy.ndim != 2 or xy.shape[0] < 2 or xy.shape[1] != 2 or not np.isfinite(xy).all():
         raise ParameterError(f"the line needs two or more finite (x, y) vertices, got shape {xy.shape}")
     mask = seg.label_raster == index + 1
-    cut = line_cells(seg.grid.map_to_grid(xy), mask.shape) & mask
+    cells = seg.grid.map_to_grid(xy)
+    if not np.isfinite(cells).all():
+        raise ParameterError("the line's vertices are too far out of the map")
+    cut = line_cells(cells, mask.shape) & mask
     if not cut.any():
         raise ParameterError(f"the line does not cross region {region_id}")
     pieces, n_pieces = ndi.label(mask & ~cut)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
@@ -19,6 +19,7 @@ __all__ = [
     "ResegmentRequest",
     "MergeRequest",
     "SplitRequest",
+    "LineString",
     "NamesReport",
     "EditPublic",
     "CategoriesPublic",
@@ -118,12 +119,31 @@ class MergeRequest(_Request):
     )
 
 
+class LineString(_Request):
+    """A GeoJSON (RFC 7946) LineString: two or more positions."""
+
+    type: Literal["LineString"]
+    coordinates: list[Annotated[list[float], Field(min_length=2, max_length=3)]] = Field(
+        min_length=2, max_length=10_000, description="positions [x, y] (a third value is ignored)"
+    )
+
+
 class SplitRequest(_Request):
     region: int = Field(ge=1, le=_ID_MAX, description="the region id to split")
     threshold: float | None = Field(
         default=None,
         description="cut the region's tree at this threshold (the method's unit); default: "
         "split in two at its weakest tree link",
+    )
+    line: LineString | None = Field(
+        default=None,
+        description="cut the region where this line crosses it (a person's cut, not the tree's); "
+        "coordinates in `frame`",
+    )
+    frame: Literal["map", "pixel"] = Field(
+        default="map",
+        description="frame of the line: map = metres in the map frame, pixel = image pixels (y down), "
+        "as ?frame= of GET .../regions",
     )
     min_region_m2: float | None = Field(default=None, ge=0, description="smallest part; default: the map's")
 

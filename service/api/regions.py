@@ -6,7 +6,8 @@ Resources::
     PATCH  /v1/maps/{id}/regions/{rid}    {"name": .., "category": ..}, If-Match required
     POST   /v1/maps/{id}/segmentation     {"method": .., "params": {..}, "dry_run": false}
     POST   /v1/maps/{id}/regions/merge    {"regions": [rid, rid, ..]}
-    POST   /v1/maps/{id}/regions/split    {"region": rid} (weakest tree link) or with "threshold"
+    POST   /v1/maps/{id}/regions/split    {"region": rid} (weakest tree link), with "threshold", or with
+                                          "line" (a GeoJSON LineString, "frame": "map" or "pixel")
 
 Region ids are stable: a region keeps its id through a re-segmentation, merge or split
 as long as it and its successor each hold more than half of the other's cells; other
@@ -29,6 +30,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from fastapi import APIRouter, Request, Response
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse
@@ -168,6 +170,16 @@ def merge(map_id: MapId, body: MergeRequest, request: Request, store: StoreDep) 
     return apply_edit(store, lab, new, reason="merge", expected=expected)
 
 
+def _line_in_map(lab: Labelling, body: SplitRequest) -> np.ndarray:
+    """The request's line in map-frame metres (pixel coordinates: u right, v down from the top-left)."""
+    assert body.line is not None
+    xy = np.array([c[:2] for c in body.line.coordinates], dtype=np.float64)
+    if body.frame == "pixel":
+        grid = lab.segmentation.grid
+        xy = grid.grid_to_map(np.stack([xy[:, 0], grid.height - xy[:, 1]], axis=1))
+    return xy
+
+
 @router.post(
     "/maps/{map_id:int}/regions/split",
     summary="Split a region",
@@ -177,12 +189,17 @@ def merge(map_id: MapId, body: MergeRequest, request: Request, store: StoreDep) 
     responses=_WRITE_ERRORS,
 )
 def split(map_id: MapId, body: SplitRequest, request: Request, store: StoreDep) -> dict[str, Any]:
-    """Split one region along the tree it was cut from: in two at its weakest link, or at a given
-    ``threshold``. Its name goes to the larger part."""
+    """Split one region: along a drawn ``line`` (a GeoJSON LineString), or along the tree it was cut
+    from, in two at its weakest link or at a given ``threshold``. Its name goes to the larger part."""
     lab = store.labelling(map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
     region = _stored(lab, body.region)
-    if body.threshold is not None:
+    if body.line is not None and body.threshold is not None:
+        raise ParameterError("give either a line or a threshold to split along, not both")
+    if body.line is not None:
+        new = edits.split_along_line(lab.segmentation, region, line_xy_m=_line_in_map(lab, body),
+                                     min_region_m2=body.min_region_m2)
+    elif body.threshold is not None:
         new = resegment(lab.segmentation, threshold=body.threshold, region=region)
         if new.n_regions <= lab.segmentation.n_regions:
             raise ParameterError(f"threshold {body.threshold} does not split region {region}")

@@ -135,6 +135,9 @@ def test_edits_are_reproducible(three: Segmentation) -> None:
         ([[0.2, 0.2], [2.8, 2.8]], [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]),
         # a line partly outside the grid keeps the cells inside
         ([[-5.0, 0.5], [1.5, 0.5]], [[1, 1, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]]),
+        # a segment from far outside, clipped to the grid before it is sampled
+        ([[-1e12, 2.5], [1e12, 2.5]], [[0, 0, 0, 0], [0, 0, 0, 0], [1, 1, 1, 1]]),
+        ([[10.0, 10.0], [20.0, 20.0]], [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]]),  # all outside
         # a polyline: along row 0, then up column 3
         ([[0.5, 0.5], [3.5, 0.5], [3.5, 2.5]], [[1, 1, 1, 1], [0, 0, 0, 1], [0, 0, 0, 1]]),
     ],

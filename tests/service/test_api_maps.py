@@ -549,3 +549,65 @@ def test_load_warnings_are_kept_with_the_map(client: TestClient) -> None:
     assert merged.status_code == 200, merged.text
     assert client.get(f"/v1/maps/{created['id']}").json()["warnings"] == [warning]
     assert upload(client)["warnings"] == []
+
+
+def _door_line(passage: dict[str, Any], extend: float) -> list[list[float]]:
+    """The passage's line, longer by ``extend`` at both ends (from wall into wall)."""
+    (x0, y0), (x1, y1) = passage["geometry"]["coordinates"][0], passage["geometry"]["coordinates"][-1]
+    length = ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5
+    dx, dy = (x1 - x0) / length * extend, (y1 - y0) / length * extend
+    return [[x0 - dx, y0 - dy], [x1 + dx, y1 + dy]]
+
+
+@pytest.mark.parametrize("frame", ["map", "pixel"])
+def test_split_along_a_drawn_line(client: TestClient, frame: str) -> None:
+    m = upload(client, name="floorplan")
+    features = client.get(f"/v1/maps/{m['id']}/regions?frame={frame}").json()["features"]
+    passage = next(f for f in features if f["properties"]["kind"] == "passage")
+    a, b = passage["properties"]["region_a"], passage["properties"]["region_b"]
+    etag = client.get(f"/v1/maps/{m['id']}").headers["ETag"]
+    r = client.post(f"/v1/maps/{m['id']}/regions/merge", json={"regions": [a, b]}, headers={"If-Match": etag})
+    assert r.status_code == 200, r.text
+    merged = r.json()
+    (joined,) = {a, b} & {f["id"] for f in client.get(f"/v1/maps/{m['id']}/regions").json()["features"]
+                         if f["properties"]["kind"] == "region"} or set(merged["created"])
+    client.patch(f"/v1/maps/{m['id']}/regions/{joined}", json={"name": "two rooms"},
+                 headers={"If-Match": f'"{merged["map"]["version"]}"'})
+    etag = client.get(f"/v1/maps/{m['id']}").headers["ETag"]
+    extend = 0.3 if frame == "map" else 6.0  # 0.3 m = 6 px
+    line = {"type": "LineString", "coordinates": _door_line(passage, extend)}
+    r = client.post(f"/v1/maps/{m['id']}/regions/split",
+                    json={"region": joined, "line": line, "frame": frame}, headers={"If-Match": etag})
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert out["map"]["n_regions"] == m["n_regions"]
+    (new,) = out["created"]
+    regions = {f["id"]: f for f in client.get(f"/v1/maps/{m['id']}/regions").json()["features"]
+               if f["properties"]["kind"] == "region"}
+    assert joined in regions and new in regions
+    # the name stays on the larger part
+    assert regions[joined]["properties"]["name"] == "two rooms"
+    assert regions[joined]["properties"]["area_m2"] >= regions[new]["properties"]["area_m2"]
+    assert regions[new]["properties"]["name"] is None
+
+
+@pytest.mark.parametrize(
+    ("body", "status", "mentions"),
+    [
+        ({"line": {"type": "LineString", "coordinates": [[100.0, 100.0], [101.0, 101.0]]}}, 422,
+         ["does not cross region"]),
+        ({"line": {"type": "LineString", "coordinates": [[2.5, 7.4], [2.7, 7.4]]}}, 422,
+         ["does not split region", "wall to wall"]),
+        ({"line": {"type": "LineString", "coordinates": [[1.0, 1.0]]}}, 422, ["coordinates"]),
+        ({"line": {"type": "Point", "coordinates": [1.0, 1.0]}}, 422, ["LineString"]),
+        ({"line": {"type": "LineString", "coordinates": [[0, 0], [1, 1]]}, "threshold": 0.5}, 422,
+         ["either a line or a threshold"]),
+    ],
+)
+def test_split_along_a_line_errors(client: TestClient, body: dict[str, Any], status: int,
+                                   mentions: list[str]) -> None:
+    m = upload(client, name="floorplan")
+    r = client.post(f"/v1/maps/{m['id']}/regions/split", json={"region": 1, **body})
+    assert r.status_code == status, r.text
+    for word in mentions:
+        assert word in r.json()["detail"], r.text
