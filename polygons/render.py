@@ -10,7 +10,7 @@ order), so adjacent regions differ whenever the palette allows.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -22,10 +22,10 @@ from segmentation.grid import FREE_MAX, OccupancyGrid, image_rows
 from segmentation.result import Segmentation
 
 from ._common import check_names, resolve_source
-from .shapes import region_shapes
+from .shapes import RegionShapes, region_shapes
 from .topology import passages
 
-__all__ = ["PALETTE", "render_png"]
+__all__ = ["PALETTE", "render_png", "place_labels", "drawn_labels"]
 
 # BGR, a qualitative palette (Tableau 10 + 2) that stays readable blended over light grey.
 PALETTE = np.array(
@@ -78,6 +78,43 @@ def _auto_scale(grid: OccupancyGrid, scale: int | None) -> int:
     ):
         raise ParameterError(f"scale must be an integer in 1..{_MAX_AUTO_SCALE}, got {scale!r}")
     return int(scale)
+
+
+def _text_box(text: str, centre: tuple[float, float], size: float) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1) pixels that :func:`_text` covers with glyphs and halo."""
+    font, thick = cv2.FONT_HERSHEY_SIMPLEX, max(1, round(size * 2))
+    halo = max(2, round(size * 2.5))
+    (tw, th), base = cv2.getTextSize(text, font, size, thick)
+    x0, y0 = centre[0] - tw / 2 - halo, centre[1] - th / 2 - halo
+    return (x0, y0, x0 + tw + 2 * halo, y0 + th + base + 2 * halo)
+
+
+def place_labels(
+    boxes: Sequence[tuple[float, float, float, float]], priority: Sequence[float]
+) -> list[int]:
+    """Which labels to draw so that no two overlap: greedy, highest priority first.
+
+    Parameters
+    ----------
+    boxes : sequence of (x0, y0, x1, y1)
+        Each label's box (pixels).
+    priority : sequence of float
+        Larger first (e.g. the region's area); ties by position in ``boxes``.
+
+    Returns
+    -------
+    list of int
+        Indices of the labels kept, in ``boxes`` order: a label is skipped when its box
+        intersects one already kept (touching edges do not count), so a crowded map shows
+        its larger regions' labels and never glyphs of two ids run together.
+    """
+    order = sorted(range(len(boxes)), key=lambda i: (-priority[i], i))
+    kept: list[int] = []
+    for i in order:
+        x0, y0, x1, y1 = boxes[i]
+        if all(x1 <= a0 or a1 <= x0 or y1 <= b0 or b1 <= y0 for a0, b0, a1, b1 in (boxes[j] for j in kept)):
+            kept.append(i)
+    return sorted(kept)
 
 
 def _text(img: NDArray[np.uint8], text: str, centre: tuple[float, float], size: float) -> None:
@@ -165,6 +202,38 @@ def _polylines(img, lines: list[NDArray[np.float64]], colour, thickness: int, sc
         cv2.polylines(img, pts, False, colour, thickness, cv2.LINE_8, shift)
 
 
+def _labels(shapes: RegionShapes, names: Mapping[int, str], factor: int, size: float
+            ) -> list[tuple[str, tuple[float, float]]]:
+    """The labels drawn: text and centre (pixels of the picture), those that do not fit left out."""
+    texts = [names.get(rid, str(rid)) for rid in shapes.ids.tolist()]
+    centres = [(u * factor, v * factor) for u, v in shapes.label_points.tolist()]
+    boxes = [_text_box(text, c, size) for text, c in zip(texts, centres, strict=True)]
+    keep = place_labels(boxes, shapes.n_pixels.astype(np.float64).tolist())
+    return [(texts[i], centres[i]) for i in keep]
+
+
+def _font_size(shape: tuple[int, ...]) -> float:
+    """Hershey font scale for a picture of ``shape`` (pixels)."""
+    return float(np.clip(0.35 + max(shape) / 1400.0, 0.4, 2.5))
+
+
+def drawn_labels(
+    source: Segmentation | NDArray[np.integer],
+    grid: OccupancyGrid | None = None,
+    *,
+    names: Mapping[int, str] | None = None,
+    scale: int | None = None,
+) -> list[tuple[str, tuple[float, float, float, float]]]:
+    """The labels :func:`render_png` draws for the same arguments: text and box (x0, y0, x1, y1), pixels."""
+    raster, grid, seg = resolve_source(source, grid)
+    factor = _auto_scale(grid, scale)
+    ids = seg.region_ids if seg is not None else None
+    shapes = region_shapes(raster, grid, frame="pixel", region_ids=ids)
+    size = _font_size((grid.height * factor, grid.width * factor))
+    labels = _labels(shapes, check_names(names, shapes.ids), factor, size)
+    return [(text, _text_box(text, centre, size)) for text, centre in labels]
+
+
 def render_png(
     source: Segmentation | NDArray[np.integer],
     grid: OccupancyGrid | None = None,
@@ -212,16 +281,15 @@ def render_png(
         img = np.asarray(
             cv2.resize(img, None, fx=factor, fy=factor, interpolation=cv2.INTER_NEAREST), np.uint8
         )
-    size = float(np.clip(0.35 + max(img.shape[:2]) / 1400.0, 0.4, 2.5))  # Hershey scale
+    size = _font_size(img.shape[:2])
     _outline(img, ids, factor)
     if show_passages:
         doors = _paths(shapely.get_parts(links.geoms))
         _polylines(img, doors, _PASSAGE_BGR, max(3, round(size * 5), factor // 3), factor)
     _scale_bar(img, factor / grid.resolution, size)
     if show_labels:
-        for rid, (u, v) in zip(shapes.ids.tolist(), shapes.label_points.tolist(), strict=True):
-            text = names.get(rid, str(rid))
-            _text(img, text, (u * factor, v * factor), size)
+        for text, centre in _labels(shapes, names, factor, size):
+            _text(img, text, centre, size)
     ok, png = cv2.imencode(".png", img)
     if not ok:
         raise RuntimeError("cv2.imencode failed to encode the rendered image")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from polygons import region_shapes, render_png
-from polygons.render import _FILL_ALPHA, PALETTE, _colours
+from polygons.render import _FILL_ALPHA, PALETTE, _colours, drawn_labels, place_labels
 from segmentation.errors import ParameterError
 from segmentation.grid import OccupancyGrid
 from segmentation.result import Leaves, Segmentation
@@ -160,3 +160,40 @@ def test_argument_errors(kwargs, match):
     raster, grid = two_rooms()
     with pytest.raises(ParameterError, match=match):
         render_png(raster, grid, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("boxes", "priority", "kept"),
+    [
+        ([(0, 0, 10, 10), (20, 0, 30, 10)], [1, 2], [0, 1]),  # apart: both
+        ([(0, 0, 10, 10), (5, 5, 15, 15)], [1, 2], [1]),  # overlapping: the larger region's
+        ([(0, 0, 10, 10), (10, 0, 20, 10)], [1, 1], [0, 1]),  # touching edges do not overlap
+        ([(0, 0, 10, 10), (5, 0, 15, 10), (12, 0, 22, 10)], [3, 2, 1], [0, 2]),  # greedy, by priority
+        ([(0, 0, 10, 10), (5, 0, 15, 10)], [1, 1], [0]),  # a tie: the first
+    ],
+)
+def test_place_labels(boxes, priority, kept):
+    assert place_labels(boxes, priority) == kept
+
+
+def _crowded(n: int = 12, room: int = 6) -> np.ndarray:
+    """An n x n checkerboard of small rooms (room x room cells each): ids 1..n*n, most labels cannot fit."""
+    rows = np.repeat(np.arange(n), room)
+    return (rows[:, None] * n + rows[None, :] + 1).astype(np.int32)
+
+
+def test_labels_on_a_crowded_map_never_overlap():
+    raster = _crowded()
+    grid = OccupancyGrid(np.zeros(raster.shape, np.int8), 0.05)
+    labels = drawn_labels(raster, grid)
+    assert 0 < len(labels) < 144  # some dropped, some drawn
+    for i, (_, a) in enumerate(labels):
+        for _, b in labels[i + 1 :]:
+            assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)
+
+
+def test_the_largest_regions_keep_their_labels():
+    raster = _crowded(4, 6)
+    raster[:12, :12] = 100  # one large region over four small ones
+    grid = OccupancyGrid(np.zeros(raster.shape, np.int8), 0.05)
+    assert "100" in [text for text, _ in drawn_labels(raster, grid)]
