@@ -17,6 +17,7 @@ const state = {
   methods: null,
   view: { x: 0, y: 0, w: 1, h: 1 },
   lastPreviewMs: null,
+  drawing: null, // {regionId, from, line} while a split line is being drawn
 };
 window.regionmap = state; // for the browser tests and for curious people
 
@@ -108,7 +109,7 @@ function draw(fc) {
       path.appendChild(title);
       regionLayer.appendChild(path);
       const text = el("text", { x: p.label_x, y: p.label_y, class: p.name ? "label" : "label unnamed", "data-region-id": p.id,
-        "data-fit": (Math.sqrt(p.n_pixels || 0) / 3.5).toFixed(2) });
+        "data-fit": (Math.sqrt(p.n_pixels || 0) / 3.5).toFixed(2), "data-area": String(p.n_pixels || 0) });
       text.textContent = p.name || `#${p.id}`;
       labelLayer.appendChild(text);
     } else if (p.kind === "passage") {
@@ -134,6 +135,27 @@ function sizeLabels() {
   for (const t of document.querySelectorAll("#labels-layer text")) {
     const fs = Math.max(7 * unitsPerPx, Math.min(14 * unitsPerPx, Number(t.dataset.fit)));
     t.setAttribute("font-size", fs.toFixed(2));
+  }
+  placeLabels();
+}
+
+// Labels that would overlap are left out: greedy by region area, larger first (ties by id), a label
+// is hidden when its box meets one already shown, so two ids never run together ("11" "78").
+function placeLabels() {
+  const texts = [...document.querySelectorAll("#labels-layer text")];
+  texts.sort((a, b) => Number(b.dataset.area) - Number(a.dataset.area) ||
+    Number(a.dataset.regionId) - Number(b.dataset.regionId));
+  const shown = [];
+  for (const t of texts) {
+    const b = t.getBBox(); // user units, the same for all labels; unaffected by visibility
+    const box = [b.x, b.y, b.x + b.width, b.y + b.height];
+    const free = shown.every((s) => box[2] <= s[0] || s[2] <= box[0] || box[3] <= s[1] || s[3] <= box[1]);
+    if (free) {
+      shown.push(box);
+      t.removeAttribute("visibility");
+    } else {
+      t.setAttribute("visibility", "hidden");
+    }
   }
 }
 
@@ -179,6 +201,7 @@ function markSelection() {
   $("category-select").value = first ? first.properties.category || "" : "";
   $("merge-button").disabled = state.preview !== null || state.selected.length < 2;
   $("split-button").disabled = state.preview !== null || state.selected.length !== 1;
+  $("line-button").disabled = state.preview !== null || state.selected.length !== 1;
 }
 
 function findRegion(id) {
@@ -239,9 +262,17 @@ function installPanZoom() {
   }, { passive: false });
   svg.addEventListener("pointerdown", (ev) => {
     if (ev.button !== 0) return;
+    if (state.drawing) {
+      startLine(ev);
+      return;
+    }
     drag = { x: ev.clientX, y: ev.clientY, view: { ...state.view }, moved: false, target: ev.target };
   });
   svg.addEventListener("pointermove", (ev) => {
+    if (state.drawing && state.drawing.from) {
+      moveLine(ev);
+      return;
+    }
     if (!drag) return;
     const dx = ev.clientX - drag.x;
     const dy = ev.clientY - drag.y;
@@ -253,6 +284,10 @@ function installPanZoom() {
     setView({ ...drag.view, x: drag.view.x - dx / scale, y: drag.view.y - dy / scale });
   });
   const end = (ev) => {
+    if (state.drawing && state.drawing.from) {
+      endLine(ev);
+      return;
+    }
     if (!drag) return;
     const wasClick = !drag.moved;
     const target = drag.target;
@@ -311,6 +346,7 @@ async function openMap(id, { keepView = false } = {}) {
     image.setAttribute("href", `/v1/maps/${map.id}/image.png?regions=false`);
     $("empty-note").hidden = true;
     $("map-title").textContent = map.name + (map.robot_id ? ` (${map.robot_id})` : "");
+    showWarnings(map.warnings || []);
     $("map-select").value = String(map.id);
     $("download-link").href = `/v1/maps/${map.id}/regions`;
     $("download-link").setAttribute("download", `${map.name.replace(/[^\w.-]+/g, "_")}.geojson`);
@@ -322,6 +358,63 @@ async function openMap(id, { keepView = false } = {}) {
   } finally {
     busy(false);
   }
+}
+
+function showWarnings(warnings) {
+  const list = $("map-warnings");
+  list.replaceChildren();
+  for (const w of warnings) {
+    const li = document.createElement("li");
+    li.textContent = w;
+    list.appendChild(li);
+  }
+  list.hidden = warnings.length === 0;
+}
+
+// ---- split along a drawn line (pixel frame, as the regions are drawn)
+
+function beginLine() {
+  const id = state.selected[0];
+  if (id === undefined || state.preview) return;
+  state.drawing = { regionId: id, from: null, line: null };
+  $("map-view").classList.add("drawing");
+  $("line-region").textContent = `#${id}`;
+  $("line-hint").hidden = false;
+  say(`Drag a line across region #${id}, from wall to wall.`);
+}
+
+function stopLine() {
+  if (state.drawing && state.drawing.line) state.drawing.line.remove();
+  state.drawing = null;
+  $("map-view").classList.remove("drawing");
+  $("line-hint").hidden = true;
+}
+
+function startLine(ev) {
+  const p = svgPoint(ev.clientX, ev.clientY);
+  const line = el("line", { x1: p.x, y1: p.y, x2: p.x, y2: p.y, class: "draw-line", id: "draw-line" });
+  $("draw-layer").appendChild(line);
+  state.drawing.from = [p.x, p.y];
+  state.drawing.line = line;
+  $("map-view").setPointerCapture(ev.pointerId);
+}
+
+function moveLine(ev) {
+  const p = svgPoint(ev.clientX, ev.clientY);
+  state.drawing.line.setAttribute("x2", p.x);
+  state.drawing.line.setAttribute("y2", p.y);
+}
+
+async function endLine(ev) {
+  const p = svgPoint(ev.clientX, ev.clientY);
+  const { regionId, from } = state.drawing;
+  stopLine();
+  if (Math.hypot(p.x - from[0], p.y - from[1]) < 1) {
+    say("The line is too short: drag across the region.", { error: true });
+    return;
+  }
+  const line = { type: "LineString", coordinates: [from, [p.x, p.y]] };
+  await edit(`/v1/maps/${state.mapId}/regions/split`, { region: regionId, line, frame: "pixel" }, "Split along the line");
 }
 
 function thresholdParam(method) {
@@ -531,13 +624,17 @@ async function start() {
     edit(`/v1/maps/${state.mapId}/regions/merge`, { regions: state.selected }, "Merged"));
   $("split-button").addEventListener("click", () =>
     edit(`/v1/maps/${state.mapId}/regions/split`, { region: state.selected[0] }, "Split"));
+  $("line-button").addEventListener("click", beginLine);
   $("map-select").addEventListener("change", () => {
     const id = $("map-select").value;
     state.selected = [];
     if (id) openMap(Number(id)).catch((err) => say(err.message, { error: true }));
   });
   document.addEventListener("keydown", (ev) => {
-    if (ev.key === "Escape" && document.activeElement.tagName !== "INPUT") select(null, false);
+    if (ev.key === "Escape" && state.drawing) {
+      stopLine();
+      say("Line discarded.");
+    } else if (ev.key === "Escape" && document.activeElement.tagName !== "INPUT") select(null, false);
   });
   busy(true);
   try {
@@ -556,9 +653,13 @@ async function start() {
     const wanted = /^#map=(\d+)$/.exec(location.hash);
     const maps = await loadMapList(wanted ? Number(wanted[1]) : null);
     if (wanted && maps.some((m) => m.id === Number(wanted[1]))) await openMap(Number(wanted[1]));
-    else if (maps.length === 1) await openMap(maps[0].id); // e.g. the sample of `serve --sample`
-    else if (maps.length) say("Pick a stored map above, or upload one.");
-    else say("No maps stored yet: upload one.");
+    else if (maps.length) {
+      // the map touched last (the sample that `serve --sample` just stored, or the last one named)
+      const recent = maps.reduce((a, b) => (b.updated_at > a.updated_at ||
+        (b.updated_at === a.updated_at && b.id > a.id) ? b : a));
+      await openMap(recent.id);
+      say(`Opened “${recent.name}”, the most recent of ${maps.length} stored map${maps.length > 1 ? "s" : ""}; pick another above.`);
+    } else say("No maps stored yet: upload one.");
   } catch (err) {
     say(`Could not reach the service: ${err.message}`, { error: true });
   } finally {

@@ -242,3 +242,157 @@ def test_small_and_large_maps_stay_responsive(
     assert max(frames) < 500, frames
     OUT.mkdir(exist_ok=True)
     page.screenshot(path=str(OUT / f"browser-{name}-zoomed.png"))
+
+
+def _store(server: ServerProcess, name: str, yaml_text: str | None = None) -> dict[str, Any]:
+    yaml_bytes = (yaml_text or (SAMPLES / "floorplan.yaml").read_text()).encode()
+    image = (SAMPLES / "floorplan.pgm").read_bytes()
+    files = {"yaml": ("floorplan.yaml", yaml_bytes), "image": ("floorplan.pgm", image)}
+    r = httpx.post(f"{server.url}/v1/maps?name={name}", files=files, timeout=60)
+    assert r.status_code == 201, r.text
+    return dict(r.json())
+
+
+def _fresh_page(browser: Any, server: ServerProcess, path: str = "/") -> tuple[Any, Any]:
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    pg = ctx.new_page()
+    pg.set_default_timeout(TIMEOUT_MS)
+    pg.goto(server.url + path)
+    pg.wait_for_selector("body[data-started='1']")
+    idle(pg)
+    return ctx, pg
+
+
+def test_opens_the_most_recent_map_and_shows_its_warnings(browser: Any, server: ServerProcess) -> None:
+    _store(server, "older")
+    text = (SAMPLES / "floorplan.yaml").read_text() + "resolutoin: 1\n"  # a key map_server ignores
+    latest = _store(server, "latest, with a typo", text)
+    ctx, pg = _fresh_page(browser, server)
+    try:
+        assert pg.evaluate("window.regionmap.mapId") == latest["id"]
+        assert pg.text_content("#map-title") == "latest, with a typo"
+        assert _count(pg) == latest["n_regions"]
+        warning = pg.text_content("#map-warnings li")
+        assert warning is not None and "resolutoin" in warning and pg.is_visible("#map-warnings")
+    finally:
+        ctx.close()
+
+
+def _in_view(pg: Any, selector: str) -> None:
+    """The element is inside the 1280 x 800 window and nothing covers its centre."""
+    box = pg.locator(selector).bounding_box()
+    assert box is not None
+    assert box["x"] >= 0 and box["y"] >= 0, box
+    assert box["x"] + box["width"] <= 1280 and box["y"] + box["height"] <= 800, box
+    # the toast lets clicks through (pointer-events: none), which elementFromPoint honours: not for this
+    on_top = pg.evaluate(
+        """([x, y, sel]) => { const s = document.querySelector(sel); s.style.pointerEvents = 'auto';
+             const e = document.elementFromPoint(x, y); s.style.pointerEvents = '';
+             return !!e && !!e.closest(sel); }""",
+        [box["x"] + box["width"] / 2, box["y"] + box["height"] / 2, selector],
+    )
+    assert on_top, f"{selector} is covered"
+
+
+def test_a_confirmation_shows_where_the_eye_is(page: Any) -> None:
+    _upload(page, "floorplan", "Confirmations")
+    _in_view(page, "#status")
+    rid = _region_ids(page)[2]
+    click_region(page, rid)
+    page.fill("#name-input", "Kitchen")
+    page.click("#save-button")
+    page.wait_for_function(f"document.getElementById('status').textContent === 'Saved #{rid}: Kitchen.'")
+    _in_view(page, "#status")
+    # over the map, near its top, not below the fold of the side panel
+    status = page.locator("#status").bounding_box()
+    view = page.locator("#view-wrap").bounding_box()
+    assert status is not None and view is not None
+    assert view["x"] <= status["x"] and status["y"] - view["y"] < 80
+    page.screenshot(path=str(OUT / "confirmation-1280x800.png"))
+
+
+def _visible_label_boxes(pg: Any) -> list[list[float]]:
+    return pg.evaluate(
+        """() => [...document.querySelectorAll('#labels-layer text')]
+             .filter((t) => t.getAttribute('visibility') !== 'hidden')
+             .map((t) => t.getBoundingClientRect()).map((r) => [r.left, r.top, r.right, r.bottom])"""
+    )
+
+
+def test_labels_never_overlap_when_zoomed_out(browser: Any, server: ServerProcess) -> None:
+    files = {"yaml": ("office_1000.yaml", (SAMPLES / "office_1000.yaml").read_bytes()),
+             "image": ("office_1000.pgm", (SAMPLES / "office_1000.pgm").read_bytes())}
+    m = httpx.post(f"{server.url}/v1/maps?name=crowded", files=files, timeout=60).json()
+    # long names crowd the map: at a distance they cannot all fit
+    for f in httpx.get(f"{server.url}/v1/maps/{m['id']}/regions", timeout=30).json()["features"]:
+        if f["properties"]["kind"] == "region":
+            etag = httpx.get(f"{server.url}/v1/maps/{m['id']}", timeout=30).headers["ETag"]
+            r = httpx.patch(f"{server.url}/v1/maps/{m['id']}/regions/{f['id']}",
+                            json={"name": f"Meeting room number {f['id']}"}, headers={"If-Match": etag})
+            assert r.status_code == 200, r.text
+    ctx, pg = _fresh_page(browser, server, f"/#map={m['id']}")
+    try:
+        pg.click("#zoom-out")
+        pg.click("#zoom-out")
+        boxes = _visible_label_boxes(pg)
+        hidden = pg.locator("#labels-layer text[visibility='hidden']").count()
+        assert boxes and hidden > 0, (len(boxes), hidden)
+        for i, a in enumerate(boxes):
+            for b in boxes[i + 1 :]:
+                assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)
+        pg.screenshot(path=str(OUT / "labels-zoomed-out.png"))
+        for _ in range(4):
+            pg.click("#zoom-in")
+        assert pg.locator("#labels-layer text[visibility='hidden']").count() < hidden  # closer: more fit
+    finally:
+        ctx.close()
+
+
+def test_split_along_a_drawn_line(browser: Any, server: ServerProcess) -> None:
+    m = _store(server, "two rooms as one")
+    fc = httpx.get(f"{server.url}/v1/maps/{m['id']}/regions?frame=pixel", timeout=30).json()
+    passage = next(f for f in fc["features"] if f["properties"]["kind"] == "passage")
+    a, b = passage["properties"]["region_a"], passage["properties"]["region_b"]
+    etag = httpx.get(f"{server.url}/v1/maps/{m['id']}", timeout=30).headers["ETag"]
+    r = httpx.post(f"{server.url}/v1/maps/{m['id']}/regions/merge", json={"regions": [a, b]},
+                   headers={"If-Match": etag}, timeout=60)
+    assert r.status_code == 200, r.text
+    ctx, pg = _fresh_page(browser, server, f"/#map={m['id']}")
+    try:
+        assert _count(pg) == m["n_regions"] - 1
+        ids = set(_region_ids(pg))
+        (joined,) = ids & {a, b} or set(r.json()["created"])
+        click_region(pg, joined)
+        pg.click("#line-button")
+        assert pg.is_visible("#line-hint")
+        # drag along the door between the two rooms, 0.5 m (10 px) into the wall at each end
+        (x0, y0), (x1, y1) = passage["geometry"]["coordinates"][0], passage["geometry"]["coordinates"][-1]
+        length = ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5
+        ux, uy = (x1 - x0) / length * 10, (y1 - y0) / length * 10
+        ends = pg.evaluate(
+            """(pts) => { const svg = document.getElementById('map-view'); const m = svg.getScreenCTM();
+                 return pts.map(([x, y]) => { const p = svg.createSVGPoint(); [p.x, p.y] = [x, y];
+                   const s = p.matrixTransform(m); return [s.x, s.y]; }); }""",
+            [[x0 - ux, y0 - uy], [x1 + ux, y1 + uy]],
+        )
+        pg.mouse.move(*ends[0])
+        pg.mouse.down()
+        pg.mouse.move((ends[0][0] + ends[1][0]) / 2, (ends[0][1] + ends[1][1]) / 2, steps=5)
+        pg.mouse.move(*ends[1], steps=5)
+        pg.mouse.up()
+        pg.wait_for_function("document.getElementById('status').textContent.startsWith('Split along')")
+        idle(pg)
+        assert _count(pg) == m["n_regions"]  # the two rooms again
+        assert pg.locator("#draw-layer line").count() == 0
+        pg.screenshot(path=str(OUT / "split-along-line.png"))
+        # a line that does not cross the selected region is refused, and says so
+        click_region(pg, _region_ids(pg)[0])
+        pg.click("#line-button")
+        pg.mouse.move(5, 400)
+        pg.mouse.down()
+        pg.mouse.move(20, 400, steps=3)
+        pg.mouse.up()
+        pg.wait_for_selector("#status.error")
+        assert "does not" in (pg.text_content("#status") or "")
+    finally:
+        ctx.close()
