@@ -7,6 +7,7 @@ Only edge-sharing neighbours are linked (corner contacts are not).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -16,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from . import quadtree
+from . import quadtree, walls
 from .clearance import absorb_clutter
 from .grid import OccupancyGrid
 from .quadtree import Quadtree
@@ -91,26 +92,34 @@ class Graph:
     i: NDArray[np.int64]
     j: NDArray[np.int64]
     timings: dict[str, float] = field(default_factory=dict)
+    door_lines: NDArray[np.float64] | None = None  # segments (n, 2, 2) closing doorways, window cells
 
 
 def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | None = None) -> Graph:
     """Quadtree (Sec. II) and cell graph (eq. 1) of a grid, with stage timings.
 
-    ``p`` holds the common parameters (``clutter_m2``, ``min_cell_m``, ``max_depth``, ``mixed``).
+    ``p`` holds the common parameters (``clutter_m2``, ``min_cell_m``, ``max_depth``, ``mixed``),
+    and a method's ``wall_stub_m`` (thin obstacles kept as walls) and ``wall_door_max_m`` (doorways
+    closed along straight walls: the quadtree keeps the cells on those lines finest) if it has them.
     """
     t0 = time.perf_counter()
     (r0, r1), (c0, c1) = _free_window(grid.free)
-    free = absorb_clutter(grid.free[r0:r1, c0:c1], grid.resolution, p["clutter_m2"])
+    window = grid.free[r0:r1, c0:c1]
+    free = absorb_clutter(window, grid.resolution, p["clutter_m2"], wall_min_m=p.get("wall_stub_m", math.inf))
     finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
+    lines = pinned = None
+    if p.get("wall_door_max_m", 0.0) > 0:
+        lines = walls.door_segments(free, grid.resolution, max_door_m=p["wall_door_max_m"])
+        side = quadtree.node_side(free.shape, finest=finest, max_depth=p["max_depth"])
+        pinned = walls.draw_segments(lines, (-(-free.shape[0] // side), -(-free.shape[1] // side)), cell=side)
     qt = quadtree.decompose(
-        free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"], max_leaves=max_leaves
+        free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"], max_leaves=max_leaves, pinned=pinned
     )
     t1 = time.perf_counter()
     adj = common_edges(qt, grid.resolution)
     i, j = edge_list(adj)
-    return Graph(
-        grid, free, (r0, c0), qt, adj, i, j, {"quadtree": t1 - t0, "graph": time.perf_counter() - t1}
-    )
+    timings = {"quadtree": t1 - t0, "graph": time.perf_counter() - t1}
+    return Graph(grid, free, (r0, c0), qt, adj, i, j, timings, door_lines=lines)
 
 
 def _free_window(free: NDArray[np.bool_]) -> tuple[tuple[int, int], tuple[int, int]]:

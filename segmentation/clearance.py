@@ -116,7 +116,13 @@ def peaks(qt: Quadtree, cm: ClearanceMap) -> NDArray[np.float64]:
 
 
 def persistence_cut(
-    tree: Tree, peak: NDArray[np.float64], *, threshold: float, door_max_m: float
+    tree: Tree,
+    peak: NDArray[np.float64],
+    *,
+    threshold: float,
+    door_max_m: float,
+    roomier_ratio: float = 0.0,
+    roomier_min_m: float = 0.0,
 ) -> NDArray[np.int64]:
     """Regions of a clearance tree: cut the passages that are doors relative to both sides.
 
@@ -132,6 +138,13 @@ def persistence_cut(
         ``threshold * min(peak of either side)``.
     door_max_m : float, keyword-only
         Passages wider than this (metres, twice the bottleneck) are never doors.
+    roomier_ratio : float, keyword-only
+        A passage is also a door when its bottleneck is below ``roomier_ratio``
+        times the peak of the roomier side: a corridor opening into a hall with no
+        narrowing at all is cut where it meets the hall (0 turns this off).
+    roomier_min_m : float, keyword-only
+        ... but only when the narrower side's peak is at least this (m): the thin
+        cells along a wall, whose peak is small, are not cut from their room.
 
     Examples
     --------
@@ -150,7 +163,8 @@ def persistence_cut(
     keep = np.zeros(len(tree.weights), bool)
     for e, ((a, b), w) in enumerate(zip(tree.edges.tolist(), tree.weights.tolist(), strict=True)):
         ra, rb = uf.find(a), uf.find(b)
-        if w < half and w < threshold * min(top[ra], top[rb]):
+        lo, hi = (top[ra], top[rb]) if top[ra] <= top[rb] else (top[rb], top[ra])
+        if w < half and (w < threshold * lo or (w < roomier_ratio * hi and lo >= roomier_min_m)):
             continue
         uf.union(ra, rb)
         top[ra] = max(top[ra], top[rb])
@@ -159,20 +173,33 @@ def persistence_cut(
     return components(n, kept[:, 0], kept[:, 1])
 
 
-def absorb_clutter(free: NDArray[np.bool_], resolution: float, max_area_m2: float) -> NDArray[np.bool_]:
+def absorb_clutter(
+    free: NDArray[np.bool_],
+    resolution: float,
+    max_area_m2: float,
+    *,
+    wall_min_m: float = float("inf"),
+    wall_max_fill: float = 0.2,
+) -> NDArray[np.bool_]:
     """Free mask with small obstacles (furniture, clutter, noise specks) counted as free.
 
     An obstacle is an 8-connected component of non-free cells; it is absorbed when
     its area is below ``max_area_m2`` and it does not touch the map border (the
     outside of a building is never clutter). Walls are large connected components
-    and stay.
+    and stay; so does a small component shaped like a piece of wall: at least
+    ``wall_min_m`` long (the diagonal of its bounding box, d) and thin, its area
+    below ``wall_max_fill * d**2`` (a 2 m x 0.1 m stub fills 0.05 d^2, a 1 m x 0.5 m
+    table 0.4 d^2, a round chair about 0.4 d^2).
     """
     if max_area_m2 <= 0:
         return free
     n, lab, stats, _ = cv2.connectedComponentsWithStats((~free).astype(np.uint8), connectivity=8)
     x, y, w, h, area = (stats[:, k] for k in range(5))
-    small = area * resolution * resolution < max_area_m2
+    area_m2 = area * resolution * resolution
+    small = area_m2 < max_area_m2
     small &= ~((x == 0) | (y == 0) | (x + w == free.shape[1]) | (y + h == free.shape[0]))
+    diagonal = np.hypot(w, h) * resolution
+    small &= ~((diagonal >= wall_min_m) & (area_m2 < wall_max_fill * diagonal**2))
     small[0] = False  # label 0 is the free space itself
     out = free.copy()
     for k in np.nonzero(small)[0]:  # small components have small boxes: paint each in its own

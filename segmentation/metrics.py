@@ -1,4 +1,4 @@
-"""The room-segmentation metric of Bormann et al. (ICRA 2016), and a stability measure.
+"""Room-segmentation scores: Bormann et al. (ICRA 2016), a one-to-one matched score, and stability.
 
 * A ground-truth room is an 8-connected component of the ground-truth free pixels;
   rooms of ``min_pixels`` (100) or fewer are dropped.
@@ -6,6 +6,11 @@
   ``min_pixels`` or fewer are dropped.
 * precision = mean over segments of (largest overlap with a room / segment size);
   recall = mean over rooms of (largest overlap with a segment / room size).
+
+Per-segment precision rewards splitting a room into many pieces, each pure. The
+matched score (:func:`matched_score`) counts rooms instead: a room is found when one
+segment covers it with intersection over union >= 0.5, each segment finding at most
+one room.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-__all__ = ["Score", "gt_rooms", "score", "changed_fraction"]
+__all__ = ["Score", "MatchedScore", "gt_rooms", "score", "matched_score", "changed_fraction"]
 
 
 @dataclass(frozen=True)
@@ -83,6 +88,82 @@ def score(rooms: NDArray[np.integer], labels: NDArray[np.integer], *, min_pixels
     precision = float(np.mean(best_for_seg[seg_ids] / seg_size[seg_ids])) if len(seg_ids) else 0.0
     recall = float(np.mean(best_for_room[room_ids] / room_size[room_ids])) if len(room_ids) else 0.0
     return Score(100.0 * recall, 100.0 * precision, len(room_ids), len(seg_ids))
+
+
+@dataclass(frozen=True)
+class MatchedScore:
+    """Rooms matched one-to-one to segments at IoU >= ``min_iou``.
+
+    Attributes
+    ----------
+    matched : int
+        Number of (room, segment) pairs matched.
+    n_rooms, n_segments : int
+        Rooms and segments after the small ones are dropped.
+    f1 : float
+        ``2 * matched / (n_rooms + n_segments)``, percent.
+    count_error : float
+        ``|n_segments - n_rooms| / n_rooms``, percent.
+    """
+
+    matched: int
+    n_rooms: int
+    n_segments: int
+    f1: float
+    count_error: float
+
+
+def matched_score(
+    rooms: NDArray[np.integer],
+    labels: NDArray[np.integer],
+    *,
+    min_iou: float = 0.5,
+    min_pixels: int = 100,
+) -> MatchedScore:
+    """One-to-one matching of rooms to segments by intersection over union.
+
+    Pairs with ``IoU = |R & S| / |R | S| >= min_iou`` are matched greedily from the
+    highest IoU down, each room and each segment at most once (above 0.5 a room
+    overlaps at most one such segment, so the greedy matching is the only one).
+    Rooms and segments of ``min_pixels`` or fewer are dropped first, as in
+    :func:`score`.
+
+    Examples
+    --------
+    Three rooms in a row found as one segment: its IoU with each room is 1/3, so
+    nothing matches, although per-segment precision would still be 33 %.
+
+    >>> rooms = np.repeat([1, 2, 3], 10)[None, :].repeat(10, axis=0)
+    >>> m = matched_score(rooms, np.ones((10, 30), int), min_pixels=0)
+    >>> m.matched, m.f1, round(m.count_error, 1)
+    (0, 0.0, 66.7)
+    """
+    rooms = _dropped(rooms, min_pixels)
+    segs = _dropped(labels, min_pixels)
+    room_size = np.bincount(rooms.ravel())
+    seg_size = np.bincount(segs.ravel())
+    n_rooms = int(np.count_nonzero(room_size[1:]))
+    n_segs = int(np.count_nonzero(seg_size[1:]))
+    ov = _overlaps(segs, rooms).tocoo()
+    inter = ov.data
+    iou = inter / (seg_size[ov.row] + room_size[ov.col] - inter) if ov.nnz else np.zeros(0)
+    order = np.argsort(-iou, kind="stable")
+    used_seg: set[int] = set()
+    used_room: set[int] = set()
+    for k in order[iou[order] >= min_iou]:
+        s, r = int(ov.row[k]), int(ov.col[k])
+        if s not in used_seg and r not in used_room:
+            used_seg.add(s)
+            used_room.add(r)
+    matched = len(used_room)
+    total = n_rooms + n_segs
+    return MatchedScore(
+        matched=matched,
+        n_rooms=n_rooms,
+        n_segments=n_segs,
+        f1=100.0 * 2 * matched / total if total else 100.0,
+        count_error=100.0 * abs(n_segs - n_rooms) / n_rooms if n_rooms else 0.0,
+    )
 
 
 def changed_fraction(a: NDArray[np.integer], b: NDArray[np.integer]) -> float:

@@ -15,7 +15,7 @@ from .grid import OccupancyGrid
 from .labels import canonical_labels, fresh_region_ids
 from .methods.base import Method
 from .noise import merge_small_regions
-from .raster import fill_free, paint_leaves
+from .raster import fill_free, fill_nearest, paint_leaves
 from .registry import DEFAULT_METHOD, get_method
 from .result import Leaves, Segmentation, Tree
 
@@ -41,6 +41,9 @@ def _finish(
     labels = merge_small_regions(labels, area, g.adj, p["min_region_m2"], min_island=p["min_island_m2"])
     t1 = time.perf_counter()
     window = fill_free(paint_leaves(g.qt, labels, g.free.shape), g.free, max_steps=4 * g.qt.finest)
+    if p.get("fill_m", 0.0) > 0:
+        dropped = paint_leaves(g.qt, np.where(labels < 0, 0, -1), g.free.shape) > 0
+        window = fill_nearest(window, g.free, max_dist=p["fill_m"] / g.grid.resolution, dropped=dropped)
     raster = np.zeros(g.grid.shape, np.int32)
     r0, c0 = g.offset
     raster[r0 : r0 + window.shape[0], c0 : c0 + window.shape[1]] = window
@@ -105,7 +108,11 @@ def segment(
 
 
 def resegment(seg: Segmentation, *, threshold: float, region: int | None = None) -> Segmentation:
-    """Re-cut a tree-based segmentation at another threshold without recomputing the tree.
+    """Re-cut a tree-based segmentation at another threshold.
+
+    A method whose regions are a cut of its tree re-cuts the stored tree without
+    recomputing it; a method that merges on the cell graph (``recut`` is None)
+    labels the graph again at the new threshold.
 
     Parameters
     ----------
@@ -124,11 +131,12 @@ def resegment(seg: Segmentation, *, threshold: float, region: int | None = None)
         it) keeps its id; the others get ids above the largest of ``seg``.
     """
     m = get_method(seg.method)
-    if seg.tree is None or m.recut is None:
+    if seg.tree is None:
         raise ParameterError(f"method {seg.method!r} has no tree to re-cut; run segment() again instead")
     p = {k: v for k, v in seg.params.items() if k in {q.name for q in m.params}}
     p["threshold"] = m.param("threshold").check(threshold)
-    labels = m.recut(seg.tree, p)
+    g = build_graph(seg.grid, p)
+    labels = m.recut(seg.tree, p) if m.recut is not None else m.label(g, p)[0]
     if region is not None:
         index = seg.index_of(region)
         old = seg.leaf_labels
@@ -137,5 +145,4 @@ def resegment(seg: Segmentation, *, threshold: float, region: int | None = None)
         recut = (old == index) | (old < 0)
         labels = canonical_labels(np.where(recut, seg.n_regions + labels, old))
         p["min_region_m2"] = 0.0
-    g = build_graph(seg.grid, p)
     return _finish(g, m, p, labels, seg.tree, ids_from=seg)

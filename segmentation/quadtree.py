@@ -28,10 +28,11 @@ from numpy.typing import NDArray
 from .errors import ComputeLimitError, ParameterError
 from .result import Leaves
 
-__all__ = ["MIXED_RULES", "Quadtree", "decompose", "finest_side"]
+__all__ = ["MIXED_RULES", "Quadtree", "decompose", "finest_side", "node_side"]
 
 MIXED_RULES = ("strict", "majority")
-_EMPTY, _FULL, _MIXED = np.int8(0), np.int8(1), np.int8(2)
+# a pinned node is a free finest node that never merges into a larger leaf
+_EMPTY, _FULL, _MIXED, _PINNED = np.int8(0), np.int8(1), np.int8(2), np.int8(3)
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,6 +83,24 @@ def finest_side(resolution: float, min_cell_m: float) -> int:
     return 1 if cells < 2 else 2 ** int(math.floor(math.log2(cells) + 1e-9))
 
 
+def node_side(shape: tuple[int, int], *, finest: int = 1, max_depth: int | None = None) -> int:
+    """Side (cells) of the finest node :func:`decompose` uses for a grid of ``shape``.
+
+    Examples
+    --------
+    >>> node_side((100, 60), finest=8), node_side((100, 60), max_depth=3), node_side((4, 4), finest=8)
+    (8, 16, 4)
+    """
+    levels = _levels_for(shape)
+    if max_depth is not None:
+        if isinstance(max_depth, bool) or not isinstance(max_depth, int | np.integer) or max_depth < 0:
+            raise ParameterError(f"max_depth must be an integer >= 0, got {max_depth!r}")
+        finest = 2 ** max(0, levels - int(max_depth))
+    if finest < 1 or finest & (finest - 1):
+        raise ParameterError(f"finest node side must be a power of two >= 1 cell, got {finest!r}")
+    return int(min(finest, 2**levels))
+
+
 def decompose(
     free: NDArray[np.bool_],
     *,
@@ -89,6 +108,7 @@ def decompose(
     max_depth: int | None = None,
     mixed: str = "strict",
     max_leaves: int | None = None,
+    pinned: NDArray[np.bool_] | None = None,
 ) -> Quadtree:
     """Decompose a free mask into quadtree leaves.
 
@@ -105,6 +125,9 @@ def decompose(
         Rule for mixed nodes at the maximum depth (module docstring).
     max_leaves : int, optional, keyword-only
         Raise :class:`ComputeLimitError` when there are more leaves.
+    pinned : ndarray of bool, shape (ceil(H / finest), ceil(W / finest)), optional, keyword-only
+        Finest nodes that no larger leaf may contain (along lines the regions are
+        to be cut at); a free pinned node is a leaf of its own.
 
     Examples
     --------
@@ -121,13 +144,7 @@ def decompose(
     if mixed not in MIXED_RULES:
         raise ParameterError(f"unknown mixed-cell rule {mixed!r}; known rules: {list(MIXED_RULES)}")
     levels = _levels_for(free.shape)
-    if max_depth is not None:
-        if isinstance(max_depth, bool) or not isinstance(max_depth, int | np.integer) or max_depth < 0:
-            raise ParameterError(f"max_depth must be an integer >= 0, got {max_depth!r}")
-        finest = 2 ** max(0, levels - int(max_depth))
-    if finest < 1 or finest & (finest - 1):
-        raise ParameterError(f"finest node side must be a power of two >= 1 cell, got {finest!r}")
-    finest = min(finest, 2**levels)
+    finest = node_side(free.shape, finest=finest, max_depth=max_depth)
     side = 2**levels
     m = side // finest
     counts = _block_counts(free, finest, m)
@@ -135,6 +152,12 @@ def decompose(
     if mixed == "majority":
         state[(state == _MIXED) & (2 * counts > finest * finest)] = _FULL
     state[state == _MIXED] = _EMPTY
+    if pinned is not None:
+        nodes = (-(-free.shape[0] // finest), -(-free.shape[1] // finest))
+        if pinned.shape != nodes:
+            raise ParameterError(f"pinned mask shape {pinned.shape} differs from the finest nodes' {nodes}")
+        window = state[: nodes[0], : nodes[1]]
+        window[pinned & (window == _FULL)] = _PINNED
     leaf_masks = _leaf_masks(state)
     leaves, leaf_ids = _collect(leaf_masks, finest, max_leaves, free.shape)
     return Quadtree(leaves=leaves, finest=finest, levels=levels, leaf_ids=leaf_ids)
@@ -181,7 +204,7 @@ def _leaf_masks(state: NDArray[np.int8]) -> list[NDArray[np.bool_]]:
         states.append(np.where(full, _FULL, np.where(empty, _EMPTY, _MIXED)).astype(np.int8))
     masks = []
     for level, s in enumerate(states):
-        is_full = s == _FULL
+        is_full = (s == _FULL) | (s == _PINNED)
         if level + 1 < len(states):
             parent_mixed = states[level + 1] == _MIXED
             for dy in (0, 1):

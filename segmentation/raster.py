@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from .grid import NO_REGION
 from .quadtree import Quadtree
 
-__all__ = ["paint_leaves", "fill_free"]
+__all__ = ["paint_leaves", "fill_free", "fill_nearest"]
 
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 
@@ -77,3 +77,57 @@ def _grow(cur: NDArray[Any], todo_u8: NDArray[np.uint8], max_steps: int) -> None
             return
         cv2.copyTo(grown, reached, cur)
         cv2.subtract(todo_u8, reached, dst=todo_u8)
+
+
+def fill_nearest(
+    labels: NDArray[np.int32],
+    free: NDArray[np.bool_],
+    *,
+    max_dist: float,
+    dropped: NDArray[np.bool_] | None = None,
+    tile: int = 256,
+) -> NDArray[np.int32]:
+    """Give unlabelled free cells the label of the nearest labelled cell, up to ``max_dist`` cells away.
+
+    For what :func:`fill_free` cannot reach through free space: laser-ray fans and
+    scan speckle, free cells joined to a region only diagonally or across noise
+    specks. The distance is Euclidean (OpenCV's 5x5 mask), so a label can cross a
+    wall thinner than ``max_dist``; fill geodesically first and keep ``max_dist``
+    small. Labelled cells never change. Cells nearer to a ``dropped`` cell (noise
+    that was removed on purpose) than to any region stay unlabelled.
+
+    Tile by tile, with a margin of ``max_dist`` cells around each tile that holds
+    an unlabelled free cell: the nearest labelled cell within ``max_dist`` lies in
+    the margin, so the result is that of the whole raster at once.
+    """
+    out = labels.copy()
+    todo = free & (out == NO_REGION)
+    if max_dist <= 0 or not todo.any() or not (out != NO_REGION).any():
+        return out
+    h, w = out.shape
+    margin = int(np.ceil(max_dist)) + 1
+    ty, tx = -(-h // tile), -(-w // tile)
+    padded = np.zeros((ty * tile, tx * tile), bool)
+    padded[:h, :w] = todo
+    busy = padded.reshape(ty, tile, tx, tile).any(axis=(1, 3))
+    for by, bx in zip(*np.nonzero(busy), strict=True):
+        y0, x0 = by * tile, bx * tile
+        y1, x1 = min(y0 + tile, h), min(x0 + tile, w)
+        wy0, wx0 = max(y0 - margin, 0), max(x0 - margin, 0)
+        wy1, wx1 = min(y1 + margin, h), min(x1 + margin, w)
+        window = labels[wy0:wy1, wx0:wx1]
+        known = window != NO_REGION
+        if dropped is not None:
+            known = known | dropped[wy0:wy1, wx0:wx1]
+        if not known.any():
+            continue
+        dist, nearest = cv2.distanceTransformWithLabels(
+            (~known).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL
+        )
+        # labelled cells are numbered 1, 2, ... in row-major order
+        lut = np.concatenate([[NO_REGION], window[known]]).astype(np.int32)
+        inner = (slice(y0 - wy0, y1 - wy0), slice(x0 - wx0, x1 - wx0))
+        take = todo[y0:y1, x0:x1] & (dist[inner] <= max_dist)
+        block = out[y0:y1, x0:x1]
+        block[take] = lut[nearest[inner][take]]
+    return out

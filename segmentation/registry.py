@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from .errors import UnknownMethodError
-from .methods import clearance, mi, spectral
+from .methods import clearance, clearance_walls, mi, spectral
 from .methods.base import Method
 
 __all__ = ["METHODS", "ALIASES", "DEFAULT_METHOD", "get_method"]
 
-METHODS: dict[str, Method] = {m.name: m for m in (clearance.METHOD, mi.METHOD, spectral.METHOD)}
+METHODS: dict[str, Method] = {
+    m.name: m for m in (clearance_walls.METHOD, clearance.METHOD, mi.METHOD, spectral.METHOD)
+}
 # a former name -> the method's name: results stored under the old name still re-cut and re-segment
 ALIASES: dict[str, str] = {alias: m.name for m in METHODS.values() for alias in m.aliases}
-DEFAULT_METHOD = "clearance"
+DEFAULT_METHOD = "clearance_walls"
 
 
 def get_method(name: str) -> Method:

@@ -1,4 +1,4 @@
-"""The default method (``clearance``): a Chow-Liu tree of free-space clearance, cut at doors.
+"""The former default (``clearance``): a Chow-Liu tree of free-space clearance, cut at doors.
 
 Each link of the cell graph weighs the clearance at its narrowest crossing (its bottleneck),
 and MI only when ``mi_weight`` is above 0 (by default it is 0: no MI is computed). The tree
@@ -92,7 +92,7 @@ def recut(tree: Tree, p: dict[str, Any]) -> NDArray[np.int64]:
 
 METHOD = Method(
     name="clearance",
-    description="the default: quadtree cell graph whose links carry the free-space clearance at their "
+    description="the former default: quadtree cell graph whose links carry the free-space clearance at their "
     "common edge (plus MI only if mi_weight > 0), Chow-Liu tree ranked by clearance and peak "
     "clearance, cut at passages narrow relative to both sides; small clutter absorbed",
     aliases=("mi_clearance",),

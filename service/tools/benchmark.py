@@ -24,7 +24,7 @@ import polygons
 from segmentation import OccupancyGrid, segment
 from segmentation.grid import FREE, OCCUPIED, image_rows
 from segmentation.io import decode_image
-from segmentation.metrics import gt_rooms, score
+from segmentation.metrics import gt_rooms, matched_score, score
 
 __all__ = [
     "BenchmarkMap",
@@ -62,6 +62,8 @@ class MapResult:
     raster_precision: float
     n_rooms: int
     n_segments: int
+    matched_f1: float = 0.0
+    count_error: float = 0.0
     timings: dict[str, float] = field(default_factory=dict)
 
 
@@ -116,6 +118,7 @@ def evaluate_map(
     rs = score(rooms, raster_img)
     timings = {"load": t_load, **seg.timings}
     recall, precision = rs.recall, rs.precision
+    scored = raster_img
     if score_polygons:
         t1 = time.perf_counter()
         fc = polygons.to_feature_collection(seg)
@@ -126,16 +129,28 @@ def evaluate_map(
         poly_img = image_rows(polygons.regions_to_label_raster(fc, grid))
         ps = score(rooms, poly_img)
         recall, precision = ps.recall, ps.precision
+        scored = poly_img
+    ms = matched_score(rooms, scored)
     if render_to is not None:
         render_to.mkdir(parents=True, exist_ok=True)
         (render_to / f"{m.name}_{m.variant}.png").write_bytes(polygons.render_png(seg))
     return MapResult(
-        m.name, m.variant, recall, precision, rs.recall, rs.precision, rs.n_rooms, rs.n_segments, timings
+        m.name,
+        m.variant,
+        recall,
+        precision,
+        rs.recall,
+        rs.precision,
+        rs.n_rooms,
+        rs.n_segments,
+        ms.f1,
+        ms.count_error,
+        timings,
     )
 
 
 def summarise(results: list[MapResult]) -> dict[str, dict[str, float]]:
-    """Mean and standard deviation of recall and precision per variant."""
+    """Mean and standard deviation of recall and precision, mean matched F1 and count error, per variant."""
     out = {}
     for variant in ("plain", "furnished"):
         rs = [r for r in results if r.variant == variant]
@@ -148,6 +163,8 @@ def summarise(results: list[MapResult]) -> dict[str, dict[str, float]]:
             "recall_std": statistics.pstdev(rec),
             "precision_mean": statistics.fmean(pre),
             "precision_std": statistics.pstdev(pre),
+            "matched_f1_mean": statistics.fmean(r.matched_f1 for r in rs),
+            "count_error_mean": statistics.fmean(r.count_error for r in rs),
             "n_maps": len(rs),
         }
     return out
@@ -182,8 +199,8 @@ def results_json(results: list[MapResult], summary: Mapping[str, Any], **meta: A
 def print_results(results: list[MapResult], summary: Mapping[str, Mapping[str, float]]) -> None:
     """The per-map table and the summary, as ``regionmap evaluate`` prints them."""
     print(
-        f"{'map':18s} {'variant':9s} {'recall':>7s} {'precis.':>7s} {'rooms':>5s} {'segs':>5s} "
-        f"{'time ms':>8s}  raster R/P"
+        f"{'map':26s} {'variant':9s} {'recall':>7s} {'precis.':>7s} {'rooms':>5s} {'segs':>5s} "
+        f"{'F1':>6s} {'count':>6s} {'time ms':>8s}  raster R/P"
     )
     for r in results:
         seg_ms = 1000 * sum(v for k, v in r.timings.items() if k not in ("load",))
@@ -191,64 +208,82 @@ def print_results(results: list[MapResult], summary: Mapping[str, Mapping[str, f
         if abs(r.recall - r.raster_recall) > 0.5 or abs(r.precision - r.raster_precision) > 0.5:
             flag = "  <- polygons differ from the label raster by more than 0.5 points"
         print(
-            f"{r.name:18s} {r.variant:9s} {r.recall:7.1f} {r.precision:7.1f} {r.n_rooms:5d} "
-            f"{r.n_segments:5d} {seg_ms:8.1f}  {r.raster_recall:.1f}/{r.raster_precision:.1f}{flag}"
+            f"{r.name:26s} {r.variant:9s} {r.recall:7.1f} {r.precision:7.1f} {r.n_rooms:5d} "
+            f"{r.n_segments:5d} {r.matched_f1:6.1f} {r.count_error:6.1f} {seg_ms:8.1f}  "
+            f"{r.raster_recall:.1f}/{r.raster_precision:.1f}{flag}"
         )
     for variant, s in summary.items():
         print(
             f"{variant:9s} mean recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}   "
-            f"precision {s['precision_mean']:.1f} +- {s['precision_std']:.1f}   ({s['n_maps']} maps)"
+            f"precision {s['precision_mean']:.1f} +- {s['precision_std']:.1f}   matched F1 "
+            f"{s['matched_f1_mean']:.1f}   count error {s['count_error_mean']:.1f} %   ({s['n_maps']} maps)"
         )
 
 
+def _objective(r: MapResult) -> float:
+    """Mean of the F-measure of recall and precision and the matched F1: pure pieces, right count."""
+    f = 2 * r.recall * r.precision / max(r.recall + r.precision, 1e-9)
+    return (f + r.matched_f1) / 2
+
+
 def leave_one_out(
-    folder: str | Path,
+    folders: Iterable[str | Path],
     *,
     method: str,
     grid: Mapping[str, list[Any]],
     base: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Leave-one-out choice of parameters over the maps of a folder.
+    """Leave-one-map-out choice of parameters over the maps of one or more folders.
 
-    Every combination of ``grid`` is scored on every map once (label rasters); for
-    each held-out map the combination with the best mean F-score of recall and
-    precision on the other maps is chosen and scored on the held-out map.
+    Every combination of ``grid`` is scored on every map once (label rasters). A
+    map is held out with all its variants (plain and furnished); the combination
+    with the best mean objective over the other maps (each map weighing one, its
+    variants averaged) is chosen and scored on the held-out map's variants. The
+    objective is the mean of the F-measure of recall and precision and of the
+    matched F1: per-segment precision alone rewards splitting rooms.
     """
     import itertools
 
     names = list(grid)
     combos = [dict(zip(names, values, strict=True)) for values in itertools.product(*grid.values())]
-    maps = find_maps(folder)
-    table = []  # table[c][m] = (recall, precision)
+    maps = [m for folder in folders for m in find_maps(folder)]
+    table = []  # table[c][k] = result of combination c on map variant k
     for combo in combos:
         params = {**(base or {}), **combo}
         table.append([evaluate_map(m, method=method, params=params, score_polygons=False) for m in maps])
+    groups: dict[str, list[int]] = {}
+    for k, m in enumerate(maps):
+        groups.setdefault(f"{m.path.parent}/{m.name}", []).append(k)
 
-    def f1(r: MapResult) -> float:
-        return 2 * r.recall * r.precision / max(r.recall + r.precision, 1e-9)
+    def objective(c: int, held: str) -> float:
+        return statistics.fmean(
+            statistics.fmean(_objective(table[c][k]) for k in ks) for g, ks in groups.items() if g != held
+        )
 
     folds: list[dict[str, Any]] = []
-    for k, m in enumerate(maps):
-        same = [i for i, other in enumerate(maps) if other.variant == m.variant and i != k]
-        best = max(range(len(combos)), key=lambda c: statistics.fmean(f1(table[c][i]) for i in same))
-        held = table[best][k]
-        folds.append(
-            {
-                "map": m.name,
-                "variant": m.variant,
-                "chosen": combos[best],
-                "recall": held.recall,
-                "precision": held.precision,
-            }
-        )
+    for held, ks in groups.items():
+        best = max(range(len(combos)), key=lambda c: objective(c, held))
+        for k in ks:
+            r = table[best][k]
+            folds.append(
+                {
+                    "folder": str(maps[k].path.parent),
+                    "map": maps[k].name,
+                    "variant": maps[k].variant,
+                    "chosen": combos[best],
+                    "recall": r.recall,
+                    "precision": r.precision,
+                    "matched_f1": r.matched_f1,
+                    "count_error": r.count_error,
+                }
+            )
     out: dict[str, Any] = {"folds": folds, "combos": len(combos)}
-    for variant in ("plain", "furnished"):
-        fs = [f for f in folds if f["variant"] == variant]
-        if fs:
-            out[variant] = {
-                "recall_mean": statistics.fmean(f["recall"] for f in fs),
-                "recall_std": statistics.pstdev(f["recall"] for f in fs),
-                "precision_mean": statistics.fmean(f["precision"] for f in fs),
-                "precision_std": statistics.pstdev(f["precision"] for f in fs),
-            }
+    for folder in dict.fromkeys(f["folder"] for f in folds):
+        for variant in ("plain", "furnished"):
+            fs = [f for f in folds if f["variant"] == variant and f["folder"] == folder]
+            if fs:
+                out[f"{folder}:{variant}"] = {
+                    q + "_mean": statistics.fmean(f[q] for f in fs)
+                    for q in ("recall", "precision", "matched_f1", "count_error")
+                }
     return out

@@ -52,7 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "is that of the GeoJSON polygons rasterised back by pixel centres; the label raster's score is shown "
         "beside it.",
     )
-    ev.add_argument("dataset", type=Path, metavar="DATASET_DIR")
+    ev.add_argument("dataset", type=Path, metavar="DATASET_DIR", nargs="+")
     ev.add_argument("--method", default=DEFAULT_METHOD, type=_method, choices=sorted(METHODS))
     ev.add_argument("--param", action="append", metavar="NAME=VALUE", help="a method parameter (repeatable)")
     ev.add_argument("--variants", default="plain,furnished", help="comma-separated: plain, furnished")
@@ -65,7 +65,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     ev.add_argument(
         "--loo",
         action="store_true",
-        help="leave-one-out choice of threshold and door_max_m (clearance) or threshold (mi)",
+        help="leave-one-map-out choice of parameters over every map of every DATASET_DIR (a map held out "
+        "with its variants; the grid per method is LOO_GRIDS, or --loo-grid)",
+    )
+    ev.add_argument(
+        "--loo-grid", metavar="JSON", help="the grid to choose from, e.g. '{\"threshold\": [0.5, 0.6]}'"
     )
     ev.set_defaults(run=_evaluate)
 
@@ -86,33 +90,54 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     be.set_defaults(run=_bench)
 
 
+LOO_GRIDS: dict[str, dict[str, list[Any]]] = {
+    "clearance_walls": {
+        "threshold": [0.45, 0.5, 0.55, 0.6, 0.65],
+        "clutter_m2": [0.5, 1.0, 1.5],
+        "wall_door_max_m": [0.0, 1.5, 2.0, 3.0],
+        "fill_m": [0.0, 1.0],
+    },
+    "clearance": {"threshold": [0.6, 0.7, 0.8], "door_max_m": [1.5, 1.8, 2.2]},
+    "mi": {"threshold": [1.6, 1.8, 2.0, 2.2, 2.4]},
+}
+
+
 def _evaluate(args: argparse.Namespace) -> int:
-    if not find_maps(args.dataset):
-        raise RegionMapError(f"no benchmark maps (NAME_gt_segmentation.png) in {args.dataset}")
+    for folder in args.dataset:
+        if not find_maps(folder):
+            raise RegionMapError(f"no benchmark maps (NAME_gt_segmentation.png) in {folder}")
     params = _params(args.param)
     variants = tuple(v.strip() for v in args.variants.split(","))
     if args.loo:
-        grid = (
-            {"threshold": [0.6, 0.7, 0.8], "door_max_m": [1.5, 1.8, 2.2]}
-            if args.method == "clearance"
-            else {"threshold": [1.6, 1.8, 2.0, 2.2, 2.4]}
-        )
+        grid = json.loads(args.loo_grid) if args.loo_grid else LOO_GRIDS.get(args.method)
+        if not grid:
+            raise RegionMapError(f"no leave-one-out grid for method {args.method!r}; give --loo-grid")
         out = leave_one_out(args.dataset, method=args.method, grid=grid, base=params)
         for f in out["folds"]:
             print(
-                f"{f['map']:18s} {f['variant']:9s} chosen {f['chosen']}  held-out {f['recall']:.1f} / "
-                f"{f['precision']:.1f}"
+                f"{f['map']:26s} {f['variant']:9s} chosen {f['chosen']}  held-out {f['recall']:.1f} / "
+                f"{f['precision']:.1f}  F1 {f['matched_f1']:.1f}"
             )
-        for v in ("plain", "furnished"):
-            if v in out:
-                s = out[v]
+        for key, s in out.items():
+            if isinstance(s, dict) and "recall_mean" in s:
                 print(
-                    f"leave-one-out {v}: recall {s['recall_mean']:.1f} +- {s['recall_std']:.1f}, precision "
-                    f"{s['precision_mean']:.1f} +- {s['precision_std']:.1f}"
+                    f"leave-one-map-out {key}: recall {s['recall_mean']:.1f}, "
+                    f"precision {s['precision_mean']:.1f}, matched F1 {s['matched_f1_mean']:.1f}, "
+                    f"count error {s['count_error_mean']:.1f} %"
                 )
         if args.json:
             args.json.write_text(json.dumps(out, indent=2))
         return 0
+    if len(args.dataset) > 1 and (args.json or args.render):
+        raise RegionMapError("--json and --render take one DATASET_DIR at a time (or --loo)")
+    for folder in args.dataset:
+        _evaluate_folder(args, folder, params, variants)
+    return 0
+
+
+def _evaluate_folder(
+    args: argparse.Namespace, folder: Path, params: dict[str, Any], variants: tuple[str, ...]
+) -> None:
     seeds = [int(s) for s in args.seeds.split(",")] if args.method == "spectral" else [None]
     everything = []
     for seed in seeds:
@@ -122,7 +147,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         if args.k_from_gt:
             p["k"] = "from_gt"
         results, summary = evaluate(
-            args.dataset, method=args.method, params=p, variants=variants, render_to=args.render
+            folder, method=args.method, params=p, variants=variants, render_to=args.render
         )
         if seed is not None:
             print(f"-- seed {seed}")
@@ -132,7 +157,6 @@ def _evaluate(args: argparse.Namespace) -> int:
         args.json.write_text(
             json.dumps({"method": args.method, "params": params, "runs": everything}, indent=2)
         )
-    return 0
 
 
 def _bench(args: argparse.Namespace) -> int:

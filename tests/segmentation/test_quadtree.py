@@ -108,3 +108,23 @@ def test_errors(kwargs, error, match):
         decompose(free, **kwargs)
     with pytest.raises(ParameterError, match="min_cell_m"):
         finest_side(0.05, 0.0)
+
+
+def test_pinned_nodes_stay_finest_leaves():
+    free = np.ones((8, 8), bool)
+    pinned = np.zeros((4, 4), bool)
+    pinned[1, 2] = True  # finest node (rows 2-3, cols 4-5)
+    qt = decompose(free, finest=2, pinned=pinned)
+    assert (2, 4, 2) in leaves(qt)
+    assert (qt.leaves.size**2).sum() == 64  # the leaves still tile the free space
+    assert leaves(decompose(free, finest=2)) == [(0, 0, 8)]
+
+
+def test_pinned_non_free_nodes_stay_empty_and_shape_is_checked():
+    free = np.ones((8, 8), bool)
+    free[:, 5] = False
+    pinned = np.zeros((4, 4), bool)
+    pinned[:, 2] = True  # the column of nodes holding the wall
+    assert leaves(decompose(free, finest=2, pinned=pinned)) == leaves(decompose(free, finest=2))
+    with pytest.raises(ParameterError, match=r"pinned mask shape \(3, 3\)"):
+        decompose(free, finest=2, pinned=np.zeros((3, 3), bool))

@@ -175,15 +175,15 @@ def test_spectral_seed_reproducible_and_k_checked():
         segment(two_rooms(), method="spectral", k=10**5)
 
 
-@pytest.mark.parametrize("method", ["mi", "clearance"])
+@pytest.mark.parametrize("method", ["mi", "clearance", "clearance_walls"])
 def test_resegment_is_a_hierarchy(method):
     grid = load_map(SAMPLES / "office_1000.yaml")
     seg = segment(grid, method=method)
-    lo = {"mi": 0.5, "clearance": 0.05}[method]
+    lo = {"mi": 0.5, "clearance": 0.05, "clearance_walls": 0.05}[method]
     coarse = resegment(seg, threshold=lo)
     assert coarse.n_regions <= seg.n_regions
     biggest = int(np.argmax(np.bincount(seg.leaf_labels[seg.leaf_labels >= 0])))
-    hi = {"mi": 3.0, "clearance": 1.0}[method]
+    hi = {"mi": 3.0, "clearance": 1.0, "clearance_walls": 1.0}[method]
     split = resegment(seg, threshold=hi, region=int(seg.region_ids[biggest]))
     # the paper's Fig. 7b: the MI tree splits the big region further; the clearance
     # cut may find no narrower passage inside it
@@ -210,9 +210,22 @@ def test_sample_maps_doors_cut_rooms_kept(name, min_recall, min_precision):
     grid = load_map(SAMPLES / f"{name}.yaml")
     gt = cv2.imread(str(SAMPLES / f"{name}_gt.png"), cv2.IMREAD_UNCHANGED)
     seg = segment(grid)
-    s = score(gt, image_rows(seg.label_raster))
+    # scored on the free cells: the generator's ground truth leaves furniture out of the rooms, while
+    # the default absorbs furniture into the room around it
+    s = score(gt, image_rows(np.where(grid.free, seg.label_raster, 0)))
     assert s.recall >= min_recall and s.precision >= min_precision, s
     assert abs(s.n_segments - s.n_rooms) <= 1
+
+
+def test_extreme_case_corridor_cut_at_the_mouth_of_the_round_room():
+    # the paper's extreme case: a 2 m corridor opening into a 12 m round room without any narrowing
+    grid = load_map(SAMPLES / "extreme.yaml")
+    seg = segment(grid)
+    assert seg.n_regions == 2
+    row = image_rows(seg.label_raster)[170]  # the corridor's axis, image row order
+    cols = np.nonzero(row)[0]
+    change = [int(c) for c in cols[1:] if row[c] != row[c - 1] and row[c - 1] > 0]
+    assert len(change) == 1 and abs(change[0] - 321.7) <= 20  # the mouth is at column 321.7: within 1 m
 
 
 def test_resegment_one_region_keeps_noise_specks_dropped():

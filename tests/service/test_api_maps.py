@@ -277,13 +277,13 @@ def test_dry_run_changes_nothing(client: TestClient) -> None:
     m = upload(client)
     _, etag = _name_all(client, m["id"])
     r = client.post(
-        f"/v1/maps/{m['id']}/segmentation?frame=pixel", json={"params": {"threshold": 0.3}, "dry_run": True}
+        f"/v1/maps/{m['id']}/segmentation?frame=pixel", json={"params": {"threshold": 0.1}, "dry_run": True}
     )
     assert r.status_code == 200, r.text
     body = r.json()
     assert "map" not in body and body["regions"]["regionmap"]["dry_run"] is True
     n = len([f for f in body["regions"]["features"] if f["properties"]["kind"] == "region"])
-    assert n < 9  # a lower door ratio cuts fewer passages
+    assert n < 9  # a lower threshold merges across more passages
     assert len(body["names"]["kept"]) + len(body["names"]["moved"]) + len(body["names"]["dropped"]) == 9
     assert client.get(f"/v1/maps/{m['id']}").json()["version"] == int(etag.strip('"'))
 
@@ -293,11 +293,11 @@ def test_resegment_carries_names_over_by_overlap(client: TestClient) -> None:
     names, etag = _name_all(client, m["id"])
     before = client.get(f"/v1/maps/{m['id']}/regions?frame=pixel").json()
     r = client.post(
-        f"/v1/maps/{m['id']}/segmentation", json={"params": {"threshold": 0.3}}, headers={"If-Match": etag}
+        f"/v1/maps/{m['id']}/segmentation", json={"params": {"threshold": 0.1}}, headers={"If-Match": etag}
     )
     assert r.status_code == 200, r.text
     body = r.json()
-    assert body["map"]["revision"] == 2 and body["map"]["params"]["threshold"] == 0.3
+    assert body["map"]["revision"] == 2 and body["map"]["params"]["threshold"] == 0.1
     report = body["names"]
     after, _ = regions(client, m["id"])
     by_id = {f["properties"]["id"]: f["properties"]["name"] for f in after}

@@ -108,7 +108,7 @@ def test_slider_recuts_and_apply_keeps_names(page: Any) -> None:
     page.click("#save-button")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
     assert _count(page) == 9
-    page.fill("#threshold", "0.2")  # a lower door ratio: fewer passages count as doors
+    page.fill("#threshold", "0.1")  # a lower openness: more passages are open enough to merge across
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Preview')")
     previewed = _count(page)
     assert previewed < 9
@@ -119,7 +119,7 @@ def test_slider_recuts_and_apply_keeps_names(page: Any) -> None:
     # Cancel restores the stored regions; a preview again and Apply stores it
     page.click("#cancel-button")
     assert _count(page) == 9
-    page.fill("#threshold", "0.2")
+    page.fill("#threshold", "0.1")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Preview')")
     page.click("#apply-button")
     page.wait_for_function("document.getElementById('status').textContent.startsWith('Re-segmented')")
