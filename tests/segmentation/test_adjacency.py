@@ -101,3 +101,45 @@ def test_merging_only_joins_regions(data):
         assert len(np.unique(out[labels == r])) == 1
     firsts = [int(np.nonzero(out == r)[0][0]) for r in range(out.max() + 1)]
     assert firsts == sorted(firsts)
+
+
+@pytest.mark.parametrize(
+    ("threshold", "expected"),
+    [
+        # a 2.8 m opening (s = 1.4 m) between two 3 m rooms, closed by a wall line to s = 0.05 m: it
+        # counts half as open as without the line (0.5 * 1.4 / 1.5 = 0.47), so the rooms stay apart ...
+        (0.55, [0, 1]),
+        # ... unless the threshold is lowered below that
+        (0.4, [0, 0]),
+    ],
+)
+def test_a_closed_doorway_counts_half_as_open(threshold, expected):
+    labels = merge_regions(
+        np.array([0, 1]),
+        np.array([0]),
+        np.array([1]),
+        np.array([0.05]),
+        np.array([2.8]),
+        np.array([1.5, 1.5]),
+        np.array([9.0, 9.0]),
+        threshold=threshold,
+        unclosed=np.array([1.4]),
+        closed_weight=0.5,
+    )
+    assert labels.tolist() == expected
+
+
+@pytest.mark.parametrize(
+    ("labels", "expected"),
+    [
+        ([], []),  # no cells
+        ([0], [0]),  # one region: nothing to merge
+        ([0, 0, 0], [0, 0, 0]),
+    ],
+)
+def test_fewer_than_two_regions_pass_through(labels, expected):
+    n = len(labels)
+    i, j = np.arange(max(n - 1, 0)), np.arange(1, max(n, 1))
+    links, cells = np.ones(len(i)), np.ones(n)
+    out = merge_regions(np.array(labels, np.int64), i, j, links, links, cells, cells, threshold=0.5)
+    assert out.tolist() == expected

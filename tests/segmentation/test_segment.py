@@ -10,7 +10,6 @@ import scipy.sparse as sp
 
 from segmentation import (
     ALIASES,
-    DEFAULT_METHOD,
     METHODS,
     OccupancyGrid,
     ParameterError,
@@ -139,9 +138,9 @@ def test_timing_keys_name_the_stages_that_ran(method, stages):
     assert set(segment(two_rooms(), method=method, **method_kwargs(method)).timings) == stages
 
 
-def test_the_former_name_of_the_default_is_an_alias():
-    assert DEFAULT_METHOD == "clearance" and ALIASES == {"mi_clearance": "clearance"}
-    a, b = segment(two_rooms(), method="mi_clearance"), segment(two_rooms())
+def test_the_former_name_of_clearance_is_an_alias():
+    assert ALIASES == {"mi_clearance": "clearance"}
+    a, b = segment(two_rooms(), method="mi_clearance"), segment(two_rooms(), method="clearance")
     assert a.method == b.method == "clearance" and np.array_equal(a.label_raster, b.label_raster)
     stored = dataclasses.replace(a, method="mi_clearance")  # a map stored under the former name
     assert resegment(stored, threshold=0.5).method == "clearance"

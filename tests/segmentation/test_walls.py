@@ -7,7 +7,14 @@ import numpy as np
 import pytest
 
 from segmentation import ParameterError
-from segmentation.walls import dominant_direction, door_segments, draw_segments
+from segmentation.quadtree import decompose
+from segmentation.walls import (
+    closed_clearance,
+    dominant_direction,
+    door_segments,
+    draw_segments,
+    point_segment_distance,
+)
 
 RES = 0.05
 
@@ -105,3 +112,78 @@ def test_draw_segments_on_coarse_cells():
 @pytest.mark.parametrize("shape", [(1, 1), (2, 3), (5, 5), (0, 4)])
 def test_tiny_maps_have_no_doorways(shape):
     assert door_segments(np.ones(shape, bool), RES, max_door_m=2.0).shape == (0, 2, 2)
+
+
+def literal(rows):
+    """A free mask from rows of '.' (free) and '#' (not free)."""
+    return np.array([[c == "." for c in r] for r in rows])
+
+
+ROOM = "#" + "." * 22 + "#"
+TOP = "#" * 24
+
+
+def wall_row(left, gap):
+    """A wall across the 24-column map: ``left`` wall cells, a ``gap`` free, the rest wall."""
+    return "#" * left + "." * gap + "#" * (24 - left - gap)
+
+
+@pytest.mark.parametrize(
+    ("rows", "kwargs", "expected"),
+    [
+        # a 0.6 m gap between 0.8 m walls (0.1 m cells): one line, one cell into the wall on each side
+        ([TOP, ROOM, ROOM, ROOM, wall_row(9, 6), ROOM, ROOM, ROOM, TOP], {}, [[[8.0, 4.0], [15.0, 4.0]]]),
+        # a 0.4 m gap: narrower than min_door_m
+        ([TOP, ROOM, ROOM, ROOM, wall_row(10, 4), ROOM, ROOM, ROOM, TOP], {}, []),
+        # a 1.2 m gap: wider than max_door_m = 1
+        ([TOP, ROOM, ROOM, ROOM, wall_row(6, 12), ROOM, ROOM, ROOM, TOP], {}, []),
+        # ... within max_door_m = 1.5, but its walls (0.5 m) are shorter than min_wall_m = 0.6
+        ([TOP, ROOM, ROOM, ROOM, wall_row(6, 12), ROOM, ROOM, ROOM, TOP], {"max_door_m": 1.5}, []),
+        # ... and with min_wall_m = 0.4 it is a doorway
+        (
+            [TOP, ROOM, ROOM, ROOM, wall_row(6, 12), ROOM, ROOM, ROOM, TOP],
+            {"max_door_m": 1.5, "min_wall_m": 0.4},
+            [[[5.0, 4.0], [18.0, 4.0]]],
+        ),
+        # the gap opens onto a solid block: the end of a slot, not a doorway
+        ([TOP, ROOM, ROOM, ROOM, wall_row(9, 6), TOP, TOP, TOP, TOP], {}, []),
+    ],
+)
+def test_doorways_on_literal_maps(rows, kwargs, expected):
+    kwargs = {"max_door_m": 1.0, **kwargs}
+    assert door_segments(literal(rows), 0.1, **kwargs).tolist() == expected
+
+
+@pytest.mark.parametrize(
+    ("points", "expected"),
+    [
+        ([[1.0, 0.0]], [0.0]),  # on the segment
+        ([[1.0, 2.0]], [2.0]),  # above its middle
+        ([[-3.0, 4.0]], [5.0]),  # beyond its first end: distance to that end
+        ([[5.0, 0.0]], [3.0]),  # beyond its second end, on its line
+    ],
+)
+def test_point_segment_distance(points, expected):
+    segment = np.array([[[0.0, 0.0], [2.0, 0.0]]])
+    assert point_segment_distance(np.array(points), segment).tolist() == pytest.approx(expected)
+
+
+def test_point_segment_distance_without_segments_is_infinite():
+    assert point_segment_distance(np.array([[0.0, 0.0]]), np.zeros((0, 2, 2))).tolist() == [math.inf]
+
+
+@pytest.mark.parametrize(
+    ("segments", "bottleneck", "peak"),
+    [
+        (np.zeros((0, 2, 2)), [0.1], [0.5, 0.5]),  # no lines: unchanged
+        (np.array([[[40.0, -1.0], [40.0, 3.0]]]), [0.1], [0.5, 0.5]),  # a line far off the map: unchanged
+        # a line along the common edge of two 2-cell leaves (x = 1.5): the passage is at most half the
+        # edge (1 cell, 0.05 m), each peak at most the half diagonal from the centre to the line
+        (np.array([[[1.5, -1.0], [1.5, 3.0]]]), [0.05], [(1.0 + math.sqrt(2)) * 0.05] * 2),
+    ],
+)
+def test_closed_clearance_of_two_leaves(segments, bottleneck, peak):
+    qt = decompose(np.ones((2, 4), bool), finest=2, pinned=np.array([[True, True]]))
+    i, j = np.array([0]), np.array([1])
+    w, p = closed_clearance(qt, i, j, np.array([0.1]), np.array([0.5, 0.5]), segments, RES)
+    assert w.tolist() == pytest.approx(bottleneck) and p.tolist() == pytest.approx(peak)

@@ -458,11 +458,12 @@ def test_methods_lists_the_registry_and_the_limits(client: TestClient) -> None:
     assert "application/json" in body["media_types"]
 
 
-def test_the_former_name_of_the_default_still_works(client: TestClient, baseline: dict[str, Any]) -> None:
+def test_the_former_name_of_clearance_still_works(client: TestClient) -> None:
     r = client.post("/v1/segment?method=mi_clearance", files=form())
     assert r.status_code == 200, r.text
-    assert r.json()["regionmap"]["method"] == "clearance" == DEFAULT_METHOD
-    assert r.json()["features"] == baseline["features"]
+    assert r.json()["regionmap"]["method"] == "clearance"
+    named = client.post("/v1/segment?method=clearance", files=form())
+    assert r.json()["features"] == named.json()["features"]
 
 
 def test_openapi_documents_every_parameter(client: TestClient) -> None:

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -21,7 +21,8 @@ with warnings.catch_warnings():
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "sample_maps"
-EXE = shutil.which("regionmap")
+# the CLI of this checkout (the console script on PATH may import another one), as the HTTP app is
+CLI = [sys.executable, "-m", "service.cli"]
 
 
 def _by_id(fc: dict[str, Any]) -> dict[int, tuple[float, int, float, float]]:
@@ -42,10 +43,9 @@ def _passages(fc: dict[str, Any]) -> list[tuple[int, int]]:
 
 @pytest.mark.parametrize("name", ["floorplan", "office_1000"])
 def test_cli_segment_and_a_stored_map_give_the_same_ids(name: str, tmp_path: Path) -> None:
-    assert EXE is not None, "regionmap is not on PATH: pip install -e ."
     out = tmp_path / "cli.geojson"
-    done = subprocess.run([EXE, "segment", str(SAMPLES / f"{name}.yaml"), "-o", str(out)],
-                          capture_output=True, text=True, check=False)
+    done = subprocess.run([*CLI, "segment", str(SAMPLES / f"{name}.yaml"), "-o", str(out)],
+                          capture_output=True, text=True, cwd=ROOT, check=False)
     assert done.returncode == 0, done.stderr
     cli = json.loads(out.read_text())
     files = {"yaml": (f"{name}.yaml", (SAMPLES / f"{name}.yaml").read_bytes()),
