@@ -108,17 +108,21 @@ def build_graph(grid: OccupancyGrid, p: Mapping[str, Any], *, max_leaves: int | 
     free = absorb_clutter(window, grid.resolution, p["clutter_m2"], wall_min_m=p.get("wall_stub_m", math.inf))
     finest = quadtree.finest_side(grid.resolution, p["min_cell_m"])
     lines = pinned = None
+    timings: dict[str, float] = {}
     if p.get("wall_door_max_m", 0.0) > 0:
+        tw = time.perf_counter()
         lines = walls.door_segments(free, grid.resolution, max_door_m=p["wall_door_max_m"])
         side = quadtree.node_side(free.shape, finest=finest, max_depth=p["max_depth"])
         pinned = walls.draw_segments(lines, (-(-free.shape[0] // side), -(-free.shape[1] // side)), cell=side)
+        timings["walls"] = time.perf_counter() - tw
     qt = quadtree.decompose(
         free, finest=finest, max_depth=p["max_depth"], mixed=p["mixed"], max_leaves=max_leaves, pinned=pinned
     )
     t1 = time.perf_counter()
     adj = common_edges(qt, grid.resolution)
     i, j = edge_list(adj)
-    timings = {"quadtree": t1 - t0, "graph": time.perf_counter() - t1}
+    timings["quadtree"] = t1 - t0 - timings.get("walls", 0.0)
+    timings["graph"] = time.perf_counter() - t1
     return Graph(grid, free, (r0, c0), qt, adj, i, j, timings, door_lines=lines)
 
 

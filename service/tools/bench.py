@@ -35,8 +35,8 @@ from .benchmark import find_maps, load_benchmark_image
 __all__ = ["stage_timings", "scaling", "stability", "office_floor"]
 
 # the link-weighing stage is named after what it computes: clearance (the default) or mi
-STAGES = ("load", "quadtree", "graph", "clearance", "mi", "spectral", "tree", "cut", "merge", "raster",
-          "polygons", "geojson")
+STAGES = ("load", "walls", "quadtree", "graph", "clearance", "mi", "spectral", "tree", "cut", "merge_basins",
+          "merge", "raster", "polygons", "geojson")
 SAMPLES = Path(str(resources.files("service") / "samples"))
 
 
