@@ -27,7 +27,10 @@ from segmentation.errors import (
     MapFormatError,
     MapNotFoundError,
     MapTooLargeError,
+    NoRouteError,
     ParameterError,
+    RegionNotFoundError,
+    RegistrationError,
     RegionMapError,
     UnknownMethodError,
 )
@@ -117,6 +120,12 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
     (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),
+    (RegionNotFoundError, 404, "region_not_found", "no region with that id or name in the map"),
+    # both regions exist and the request is well formed, but no chain of passages joins them: a
+    # fact about the map the client cannot fix by asking for another resource, so not a 404
+    (NoRouteError, 422, "no_route", "no chain of passages joins the two regions"),
+    (RegistrationError, 422, "registration_failed", "the new scan fits the current map too poorly "
+     "(a different floor?)"),
     (VersionMismatchError, 412, "version_mismatch", "If-Match names an older version: fetch it again"),
     (RequestValidationError, 422, "request_validation", "a request field of the wrong type or range"),
     (SchemaError, 503, "schema_mismatch", "the database schema is older or newer: run regionmap db upgrade"),

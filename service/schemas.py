@@ -51,7 +51,9 @@ class LimitsPublic(BaseModel):
 class FormatPublic(BaseModel):
     name: str
     media_type: str
-    route: str = Field(description="POST a map here to get it in this format")
+    route: str | None = Field(description="POST a map here to get it in this format (None: only for stored "
+                              "maps and the command line)")
+    stored_route: str = Field(description="GET a stored map's named regions in this format")
     description: str
     params: list[str] = Field(description="the output parameters it reads")
 

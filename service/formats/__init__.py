@@ -1,7 +1,7 @@
 """The output formats by name: a new export is one module with a ``FORMAT`` and one line below.
 
-Each format is served by its own ``POST /v1/<route>`` (same input and parameters as every
-other), offered by ``regionmap segment --format``, listed by ``GET /v1/methods`` and in
+Each format with a ``route`` is served by its own ``POST /v1/<route>`` (same input and
+parameters as every other); every format is offered by ``regionmap segment --format``, listed by ``GET /v1/methods`` and in
 the OpenAPI document, and exported for a stored map, with its names, by
 ``GET /v1/maps/{id}/export/{format}``.
 """
@@ -11,12 +11,12 @@ from __future__ import annotations
 from segmentation import Param
 from segmentation.errors import ParameterError
 
-from . import geojson, png
+from . import geojson, png, robot
 from .base import OutputFormat, RegionNames
 
 __all__ = ["FORMATS", "DEFAULT_FORMAT", "OUTPUT_PARAMS", "get_format", "OutputFormat", "RegionNames"]
 
-FORMATS: dict[str, OutputFormat] = {f.name: f for f in (geojson.FORMAT, png.FORMAT)}
+FORMATS: dict[str, OutputFormat] = {f.name: f for f in (geojson.FORMAT, png.FORMAT, *robot.FORMATS)}
 DEFAULT_FORMAT = "geojson"
 
 

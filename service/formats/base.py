@@ -35,8 +35,10 @@ class OutputFormat:
         Content-Type of the bytes.
     suffix : str
         File name suffix the command line suggests, e.g. ``".geojson"``.
-    route : str
-        Path under ``/v1`` of the route that segments a posted map into this format.
+    route : str or None
+        Path under ``/v1`` of the route that segments a posted map into this format; None for
+        the formats that only make sense for a named, stored map (``GET /v1/maps/{id}/export/<name>``
+        and the command line serve them).
     summary, description : str
         The route's OpenAPI summary and the format's one-line description.
     params : tuple of Param
@@ -49,7 +51,7 @@ class OutputFormat:
     name: str
     media_type: str
     suffix: str
-    route: str
+    route: str | None
     summary: str
     description: str
     params: tuple[Param, ...]

@@ -7,8 +7,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import polygons
+from polygons.exports.geojson_wgs84 import feature_collection_to_wgs84
 from segmentation import Param, Segmentation
 
+from . import robot
 from .base import OutputFormat, RegionNames
 
 __all__ = ["FORMAT", "PARAMS", "feature_collection", "with_names", "dump"]
@@ -16,20 +18,27 @@ __all__ = ["FORMAT", "PARAMS", "feature_collection", "with_names", "dump"]
 PARAMS: tuple[Param, ...] = (
     Param("frame", kind=str, default="map", description="coordinates of the GeoJSON: map = metres in the "
           "map frame (the YAML's origin and resolution applied, as RViz shows it), pixel = image pixels "
-          "(x right, y down, top-left corner 0,0)", choices=("map", "pixel")),
+          "(x right, y down, top-left corner 0,0), wgs84 = RFC 7946 longitude/latitude (needs lat_deg and "
+          "lon_deg of the map frame's origin, and heading_deg)", choices=("map", "pixel", "wgs84")),
     Param("simplify_m", kind=float, default=None, description="simplify region outlines by this tolerance "
           "(Visvalingam-Whyatt, shared boundaries once); unset keeps the exact cell boundaries", unit="m",
           minimum=0.0, maximum=1e6, nullable=True),
     Param("convex_parts", kind=bool, default=False, description="also give each region's convex parts "
           "(rectangles), as properties.convex_parts (a MultiPolygon)"),
+    *(p for p in robot.PARAMS if p.name in ("lat_deg", "lon_deg", "heading_deg")),
 )
 
 
 def feature_collection(seg: Segmentation, options: Mapping[str, Any]) -> dict[str, Any]:
-    """The FeatureCollection of ``seg`` (no names), shaped by ``frame``, ``simplify_m``, ``convex_parts``."""
-    return polygons.to_feature_collection(
-        seg, frame=options["frame"], simplify_m=options["simplify_m"], convex_parts=options["convex_parts"]
+    """The FeatureCollection of ``seg`` (no names), shaped by ``frame``, ``simplify_m``, ``convex_parts``;
+    ``frame = "wgs84"`` is the map frame's placed by ``lat_deg``, ``lon_deg``, ``heading_deg``."""
+    wgs84 = options["frame"] == "wgs84"
+    anchor = robot.anchor(options) if wgs84 else None
+    fc = polygons.to_feature_collection(
+        seg, frame="map" if wgs84 else options["frame"], simplify_m=options["simplify_m"],
+        convex_parts=options["convex_parts"],
     )
+    return fc if anchor is None else feature_collection_to_wgs84(fc, anchor)
 
 
 def with_names(fc: dict[str, Any], names: Mapping[int, RegionNames]) -> dict[str, Any]:
