@@ -24,6 +24,8 @@ from segmentation.grid import OccupancyGrid
 from segmentation.result import Segmentation
 
 from ._common import check_names, metres_per_unit, resolve_source
+from .named import named_map
+from .navigation import goal_poses
 from .shapes import RegionShapes, region_shapes
 from .topology import Passages, passages
 
@@ -54,8 +56,10 @@ def _region_features(
     decimals: int,
     names: dict[int, str],
     n_cells: NDArray[np.int64] | None,
+    goals: NDArray[np.float64],
 ) -> list[dict[str, Any]]:
-    """One Feature per region, in id order; its Feature ``id`` is the region id."""
+    """One Feature per region, in id order; its Feature ``id`` is the region id; ``goals`` (R, 2) in
+    the frame's coordinates, in that order."""
     geometries = _geometry_dicts(shapes.geoms, decimals)
     parts = _geometry_dicts(shapes.convex_parts, decimals) if shapes.convex_parts is not None else None
     areas = shapely.area(shapes.geoms) * scale**2
@@ -75,6 +79,8 @@ def _region_features(
             "centroid_y": float(centroids[i, 1]),
             "label_x": float(points[i, 0]),
             "label_y": float(points[i, 1]),
+            "goal_x": float(goals[i, 0]),
+            "goal_y": float(goals[i, 1]),
             "n_cells": None if n_cells is None else int(n_cells[shapes.labels[i]]),
             "n_pixels": int(shapes.n_pixels[i]),
             "n_parts": int(shapes.n_parts[i]),
@@ -101,6 +107,21 @@ def _passage_features(links: Passages, lut: NDArray[np.int64], decimals: int) ->
         props = {"kind": "passage", "region_a": a, "region_b": b, "length_m": length}
         features.append({"type": "Feature", "geometry": geometries[k], "properties": props})
     return features
+
+
+def _goals(
+    raster: NDArray[np.integer], grid: OccupancyGrid, shapes: RegionShapes, frame: str
+) -> NDArray[np.float64]:
+    """Goal points (:func:`polygons.navigation.goal_poses`) of the regions of ``shapes``, in ``frame``."""
+    named = named_map(raster, grid=grid, region_ids=dict(zip(shapes.labels.tolist(), shapes.ids.tolist(),
+                                                                  strict=True)))
+    goals = goal_poses(named)
+    if not goals:
+        return np.zeros((0, 2))
+    xy = np.array([[goals[rid].x, goals[rid].y] for rid in shapes.ids.tolist()])
+    a, b, d, e, xoff, yoff = grid.affine(frame)
+    g = grid.map_to_grid(xy)
+    return np.stack([a * g[:, 0] + b * g[:, 1] + xoff, d * g[:, 0] + e * g[:, 1] + yoff], axis=1)
 
 
 def _leaf_counts(seg: Segmentation | None) -> NDArray[np.int64] | None:
@@ -152,7 +173,9 @@ def to_feature_collection(
         (``Segmentation.region_ids``; for a bare raster, the raster value), and its
         Feature ``bbox`` is ``[minx, miny, maxx, maxy]``. Region properties: ``id``,
         ``name``, ``area_m2``, ``perimeter_m``, ``centroid_x``, ``centroid_y``,
-        ``label_x``, ``label_y`` (a point inside the region), ``n_cells`` (quadtree
+        ``label_x``, ``label_y`` (a point inside the region), ``goal_x``, ``goal_y`` (the
+        free point of largest clearance: where a robot can drive to, see
+        :func:`polygons.navigation.goal_poses`), ``n_cells`` (quadtree
         leaves, null without a Segmentation), ``n_pixels``, ``n_parts``,
         ``disconnected``. A passage has ``region_a < region_b`` (the ids of the two
         regions it joins) and ``length_m``, and no Feature id. Every property is a
@@ -183,6 +206,7 @@ def to_feature_collection(
         decimals=places,
         names=check_names(names, shapes.ids),
         n_cells=_leaf_counts(seg),
+        goals=_goals(raster, grid, shapes, frame).round(places),
     )
     features += _passage_features(links, shapes.id_lut, places)
     ox, oy, yaw = grid.origin

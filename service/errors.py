@@ -29,9 +29,9 @@ from segmentation.errors import (
     MapTooLargeError,
     NoRouteError,
     ParameterError,
+    RegionMapError,
     RegionNotFoundError,
     RegistrationError,
-    RegionMapError,
     UnknownMethodError,
 )
 
@@ -50,6 +50,7 @@ __all__ = [
     "UnauthorizedError",
     "ForbiddenError",
     "PreconditionRequiredError",
+    "OutsideMapError",
     "ERRORS",
     "responses",
     "error_status",
@@ -96,6 +97,10 @@ class ForbiddenError(ServiceError, PermissionError):
     """The request carries an API token, but not the right one."""
 
 
+class OutsideMapError(ServiceError, LookupError):
+    """Every point a robot asked about lies beyond the map's grid."""
+
+
 class PreconditionRequiredError(ServiceError, ValueError):
     """A write that must say which version it is based on (``If-Match``) does not."""
 
@@ -120,6 +125,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
     (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),
+    (OutsideMapError, 404, "outside_map", "every point asked lies outside the map"),
     (RegionNotFoundError, 404, "region_not_found", "no region with that id or name in the map"),
     # both regions exist and the request is well formed, but no chain of passages joins them: a
     # fact about the map the client cannot fix by asking for another resource, so not a 404

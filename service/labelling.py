@@ -12,15 +12,16 @@ from typing import Any
 
 import numpy as np
 
+from polygons.named import NamedMap, named_map
 from segmentation import Segmentation
 from segmentation.carryover import Plan, plan_regions
 
 from .caches import SHAPES
-from .formats import RegionNames, geojson
+from .formats import RegionNames, geojson, robot
 from .params import parse_output_options
 from .store import CATEGORIES, Labelling, MapInfo, Store
 
-__all__ = ["map_public", "region_names", "labelling_fc", "apply_edit"]
+__all__ = ["map_public", "region_names", "named", "labelling_fc", "apply_edit"]
 
 
 def map_public(info: MapInfo) -> dict[str, Any]:
@@ -50,6 +51,11 @@ def map_public(info: MapInfo) -> dict[str, Any]:
 def region_names(lab: Labelling) -> dict[int, RegionNames]:
     """What a person said each region of the map is, by region id."""
     return {r.region_id: RegionNames(r.name, r.category) for r in lab.regions}
+
+
+def named(lab: Labelling) -> NamedMap:
+    """The map's current regions as the robot queries and the exports read them (:mod:`polygons.named`)."""
+    return named_map(lab.segmentation, region_names(lab), region_ids=robot.region_ids(lab.segmentation))
 
 
 def _meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:

@@ -10,6 +10,10 @@ One schema, the same code for both databases:
   ``split``), never changed once written: method, parameters and an ``npz`` blob with
   everything needed to re-cut or edit without recomputing (quadtree leaves, leaf
   labels, label raster, Chow-Liu tree).
+* ``map_versions``: every scan of the floor (version 1 the first upload, then each
+  ``POST .../versions``): its grid, where it lies on the version before it (the
+  registration) and what the carry-over of ids and names did. ``maps`` holds the current
+  version's grid and number (``map_version``); each segmentation belongs to one version.
 * ``regions``: per revision, each region's stable id, its raster label, and the name
   and category a person gave it.
 
@@ -74,6 +78,8 @@ __all__ = [
     "VersionMismatchError",
     "MapInfo",
     "RegionInfo",
+    "VersionInfo",
+    "MapVersionNotStoredError",
     "Labelling",
     "Store",
     "metadata",
@@ -112,6 +118,10 @@ class MapNotStoredError(StoreError, LookupError):
 
 class RegionNotStoredError(StoreError, LookupError):
     """The map's current segmentation has no region with that id."""
+
+
+class MapVersionNotStoredError(StoreError, LookupError):
+    """The map has no version with that number."""
 
 
 class VersionMismatchError(StoreError, RuntimeError):
@@ -163,6 +173,27 @@ class _Map(_Base):
     origin_y: Mapped[float] = mapped_column(Float)
     origin_yaw: Mapped[float] = mapped_column(Float)
     source: Mapped[str] = mapped_column(String(40))
+    map_version: Mapped[int] = mapped_column(_Id, server_default="1")
+    cells: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+
+
+class _MapVersion(_Base):
+    __tablename__ = "map_versions"
+    __table_args__ = (UniqueConstraint("map_id", "number"), {"sqlite_autoincrement": True})
+
+    id: Mapped[int] = mapped_column(_Id, primary_key=True, autoincrement=True)
+    map_id: Mapped[int] = mapped_column(_Id, ForeignKey("maps.id", ondelete="CASCADE"), index=True)
+    number: Mapped[int] = mapped_column(_Id)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    width: Mapped[int] = mapped_column(Integer)
+    height: Mapped[int] = mapped_column(Integer)
+    resolution: Mapped[float] = mapped_column(Float)
+    origin_x: Mapped[float] = mapped_column(Float)
+    origin_y: Mapped[float] = mapped_column(Float)
+    origin_yaw: Mapped[float] = mapped_column(Float)
+    source: Mapped[str] = mapped_column(String(40))
+    registration: Mapped[dict[str, Any] | None] = mapped_column(JSON)
+    report: Mapped[dict[str, Any] | None] = mapped_column(JSON)
     cells: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
 
 
@@ -178,6 +209,7 @@ class _Segmentation(_Base):
     params: Mapped[dict[str, Any]] = mapped_column(JSON)
     n_regions: Mapped[int] = mapped_column(Integer)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+    map_version: Mapped[int] = mapped_column(_Id, server_default="1")
     data: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
 
 
@@ -220,6 +252,30 @@ class MapInfo:
     n_regions: int
     n_named: int
     next_region_id: int
+    map_version: int = 1
+
+
+@dataclass(frozen=True)
+class VersionInfo:
+    """One scan of a map: its grid's shape and frame, how it was placed, what the carry-over did.
+
+    ``registration`` and ``report`` are None for version 1; ``revision`` and ``n_regions`` are
+    those of the version's latest segmentation.
+    """
+
+    map_id: int
+    number: int
+    created_at: datetime
+    width: int
+    height: int
+    resolution: float
+    origin: tuple[float, float, float]
+    source: str
+    registration: dict[str, Any] | None
+    report: dict[str, Any] | None
+    revision: int
+    n_regions: int
+    current: bool
 
 
 @dataclass(frozen=True)
@@ -318,7 +374,7 @@ def _encode_grid(grid: OccupancyGrid) -> bytes:
     return zlib.compress(grid.cells.tobytes(), 6)
 
 
-def _decode_grid(row: _Map) -> OccupancyGrid:
+def _decode_grid(row: _Map | _MapVersion) -> OccupancyGrid:
     cells = np.frombuffer(zlib.decompress(row.cells), dtype=np.int8).reshape(row.height, row.width)
     return OccupancyGrid(cells, row.resolution, (row.origin_x, row.origin_y, row.origin_yaw))
 
@@ -379,6 +435,7 @@ def _map_info(row: _Map, seg: _Segmentation, n_named: int) -> MapInfo:
         n_regions=seg.n_regions,
         n_named=n_named,
         next_region_id=row.next_region_id,
+        map_version=row.map_version,
     )
 
 
@@ -536,12 +593,14 @@ class Store:
                 origin_y=grid.origin[1],
                 origin_yaw=grid.origin[2],
                 source=source,
+                map_version=1,
                 cells=_encode_grid(grid),
             )
             s.add(row)
             s.flush()
+            s.add(_version_row(row.id, 1, grid, source, now, registration=None, report=None))
             regions = [Region(int(rid), label) for label, rid in enumerate(seg.region_ids.tolist(), start=1)]
-            seg_row = self._add_segmentation(s, row.id, 1, "upload", seg, regions, now)
+            seg_row = self._add_segmentation(s, row.id, 1, "upload", seg, regions, now, map_version=1)
             info = _map_info(row, seg_row, 0)
         self._remember(seg_row.id, dataclasses.replace(seg, timings={}))
         return info
@@ -555,10 +614,13 @@ class Store:
         seg: Segmentation,
         regions: Sequence[Region],
         now: datetime,
+        *,
+        map_version: int,
     ) -> _Segmentation:
         seg_row = _Segmentation(
             map_id=map_id,
             revision=revision,
+            map_version=map_version,
             reason=reason,
             method=seg.method,
             params=_jsonable(seg.params),
@@ -655,7 +717,9 @@ class Store:
                 raise VersionMismatchError(map_id, expected_version, row.version)
             revision = row.revision + 1
             self._bump(s, map_id, expected_version, revision=revision, next_region_id=next_region_id)
-            seg_row = self._add_segmentation(s, map_id, revision, reason, segmentation, regions, now)
+            seg_row = self._add_segmentation(
+                s, map_id, revision, reason, segmentation, regions, now, map_version=row.map_version
+            )
             s.refresh(row)
             info = _map_info(row, seg_row, sum(1 for r in regions if r.named))
         self._remember(seg_row.id, dataclasses.replace(segmentation, timings={}))
@@ -671,7 +735,138 @@ class Store:
             # explicit, child tables first: does not depend on the database enforcing ON DELETE CASCADE
             s.execute(delete(_Region).where(_Region.segmentation_id.in_(seg_ids)))
             s.execute(delete(_Segmentation).where(_Segmentation.map_id == map_id))
+            s.execute(delete(_MapVersion).where(_MapVersion.map_id == map_id))
             s.execute(delete(_Map).where(_Map.id == map_id))
+
+    # ---- versions
+
+    def add_version(
+        self,
+        map_id: int,
+        *,
+        expected_version: int,
+        source: str,
+        segmentation: Segmentation,
+        regions: Sequence[Region],
+        next_region_id: int,
+        registration: dict[str, Any],
+        report: dict[str, Any],
+    ) -> tuple[MapInfo, VersionInfo]:
+        """Make a new scan (``segmentation.grid``) the map's current version, with its ``regions``
+        (ids and names carried over), if the map is still at ``expected_version`` (the ETag the
+        carry-over was computed from). Earlier versions stay readable."""
+        by_label = sorted(regions, key=lambda r: r.label)
+        if [r.region_id for r in by_label] != segmentation.region_ids.tolist():
+            raise ValueError("the regions' ids are not the segmentation's region_ids")
+        grid, now = segmentation.grid, _now()
+        with self._write() as s:
+            row = self._map_row(s, map_id, lock=True)
+            if row.version != expected_version:
+                raise VersionMismatchError(map_id, expected_version, row.version)
+            number, revision = row.map_version + 1, row.revision + 1
+            self._bump(
+                s, map_id, expected_version, revision=revision, next_region_id=next_region_id,
+                map_version=number, width=grid.width, height=grid.height, resolution=grid.resolution,
+                origin_x=grid.origin[0], origin_y=grid.origin[1], origin_yaw=grid.origin[2],
+                source=source, cells=_encode_grid(grid),
+            )
+            version = _version_row(
+                map_id, number, grid, source, now, registration=registration, report=report
+            )
+            s.add(version)
+            seg_row = self._add_segmentation(
+                s, map_id, revision, "version", segmentation, regions, now, map_version=number
+            )
+            s.refresh(row)
+            info = _map_info(row, seg_row, sum(1 for r in regions if r.named))
+            out = _version_info(version, seg_row, current=True)
+        self._remember(seg_row.id, dataclasses.replace(segmentation, timings={}))
+        return info, out
+
+    def list_versions(self, map_id: int) -> list[VersionInfo]:
+        """Every version of the map, oldest first, each with its latest segmentation's revision."""
+        with self._read() as s:
+            row = self._map_row(s, map_id)
+            versions = s.scalars(
+                select(_MapVersion).where(_MapVersion.map_id == map_id).order_by(_MapVersion.number)
+            ).all()
+            latest = self._latest_segmentations(s, map_id)
+            return [_version_info(v, latest[v.number], current=v.number == row.map_version) for v in versions]
+
+    def _latest_segmentations(self, s: Session, map_id: int) -> dict[int, _Segmentation]:
+        rows = s.scalars(
+            select(_Segmentation).where(_Segmentation.map_id == map_id).order_by(_Segmentation.revision)
+        ).all()
+        return {r.map_version: r for r in rows}  # the last revision of each version wins
+
+    def version_labelling(self, map_id: int, number: int) -> Labelling:
+        """The map's labelling as it stood when version ``number`` was last edited (its latest
+        segmentation, on its own grid); the current version's is :meth:`labelling`'s."""
+        with self._read() as s:
+            row = self._map_row(s, map_id)
+            version = s.scalars(
+                select(_MapVersion).where(_MapVersion.map_id == map_id, _MapVersion.number == number)
+            ).one_or_none()
+            if version is None:
+                raise MapVersionNotStoredError(
+                    f"map {map_id} has no version {number}; its versions are 1..{row.map_version}"
+                )
+            seg_row = self._latest_segmentations(s, map_id)[number]
+            regions = s.scalars(
+                select(_Region).where(_Region.segmentation_id == seg_row.id).order_by(_Region.label)
+            ).all()
+            n_named = sum(1 for r in regions if r.name is not None or r.category is not None)
+            info = dataclasses.replace(
+                _map_info(row, seg_row, n_named),
+                revision=seg_row.revision, width=version.width, height=version.height,
+                resolution=version.resolution,
+                origin=(version.origin_x, version.origin_y, version.origin_yaw),
+                source=version.source, map_version=number,
+            )
+            seg = self._version_segmentation(version, seg_row, [r.region_id for r in regions])
+            return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id, self.key)
+
+    def _version_segmentation(
+        self, version: _MapVersion, seg_row: _Segmentation, region_ids: list[int]
+    ) -> Segmentation:
+        with self._lock:
+            hit = self._cache.get(seg_row.id)
+            if hit is not None:
+                self._cache.move_to_end(seg_row.id)
+                return hit
+        seg = decode_segmentation(
+            seg_row.data, _decode_grid(version), method=seg_row.method, params=seg_row.params,
+            region_ids=region_ids,
+        )
+        self._remember(seg_row.id, seg)
+        return seg
+
+
+def _version_row(
+    map_id: int,
+    number: int,
+    grid: OccupancyGrid,
+    source: str,
+    now: datetime,
+    *,
+    registration: dict[str, Any] | None,
+    report: dict[str, Any] | None,
+) -> _MapVersion:
+    return _MapVersion(
+        map_id=map_id, number=number, created_at=now, width=grid.width, height=grid.height,
+        resolution=grid.resolution, origin_x=grid.origin[0], origin_y=grid.origin[1],
+        origin_yaw=grid.origin[2], source=source, registration=registration, report=report,
+        cells=_encode_grid(grid),
+    )
+
+
+def _version_info(v: _MapVersion, seg: _Segmentation, *, current: bool) -> VersionInfo:
+    return VersionInfo(
+        map_id=v.map_id, number=v.number, created_at=_utc(v.created_at), width=v.width, height=v.height,
+        resolution=v.resolution, origin=(v.origin_x, v.origin_y, v.origin_yaw), source=v.source,
+        registration=v.registration, report=v.report, revision=seg.revision, n_regions=seg.n_regions,
+        current=current,
+    )
 
 
 def _jsonable(params: dict[str, Any]) -> dict[str, Any]:

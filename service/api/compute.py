@@ -66,7 +66,8 @@ def list_methods(state: StateDep) -> dict[str, Any]:
         "methods": [{"name": m.name, "aliases": list(m.aliases), "description": m.description,
                      "params": [p.describe() for p in m.params]} for m in METHODS.values()],
         "output_params": [p.describe() for p in OUTPUT_PARAMS],
-        "formats": [{"name": f.name, "media_type": f.media_type, "route": f"/v1{f.route}" if f.route else None,
+        "formats": [{"name": f.name, "media_type": f.media_type,
+                     "route": f"/v1{f.route}" if f.route else None,
                      "stored_route": f"/v1/maps/{{id}}/export/{f.name}",
                      "description": f.description, "params": [p.name for p in f.params]}
                     for f in FORMATS.values()],

@@ -1,8 +1,8 @@
 """The output formats by name: a new export is one module with a ``FORMAT`` and one line below.
 
 Each format with a ``route`` is served by its own ``POST /v1/<route>`` (same input and
-parameters as every other); every format is offered by ``regionmap segment --format``, listed by ``GET /v1/methods`` and in
-the OpenAPI document, and exported for a stored map, with its names, by
+parameters as every other); every format is offered by ``regionmap segment --format``, listed
+by ``GET /v1/methods`` and in the OpenAPI document, and exported for a stored map, with its names, by
 ``GET /v1/maps/{id}/export/{format}``.
 """
 
