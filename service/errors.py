@@ -37,7 +37,7 @@ from segmentation.errors import (
 
 from .schema import SchemaError
 from .schemas import ErrorPublic
-from .store import MapNotStoredError, RegionNotStoredError, VersionMismatchError
+from .store import MapNotStoredError, MapVersionNotStoredError, RegionNotStoredError, VersionMismatchError
 
 __all__ = [
     "ServiceError",
@@ -124,6 +124,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (ForbiddenError, 403, "forbidden", "the API token is wrong"),
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
+    (MapVersionNotStoredError, 404, "version_not_found", "no such version of the map"),
     (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),
     (OutsideMapError, 404, "outside_map", "every point asked lies outside the map"),
     (RegionNotFoundError, 404, "region_not_found", "no region with that id or name in the map"),

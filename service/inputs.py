@@ -13,6 +13,9 @@ Accepted bodies (:data:`ACCEPTED_MEDIA_TYPES`):
   parameters. The format is told by the first bytes (:func:`segmentation.images.image_format`);
   a declared image type must match them.
 * ``application/json``: a nav_msgs/OccupancyGrid message.
+* A ROS bag (:data:`BAG_MEDIA_TYPES`, or ``application/octet-stream`` whose first bytes are a
+  ROS 1 bag's, an MCAP file's or a ROS 2 SQLite 3 bag's): the last nav_msgs/OccupancyGrid on
+  the query's ``topic`` (default ``/map``) is the map.
 
 Nothing is decoded here, but an image's pixel count is checked from its header
 (:func:`segmentation.images.check_pixels`) before it is queued for a worker.
@@ -27,7 +30,8 @@ from starlette.datastructures import UploadFile
 from starlette.requests import Request
 
 from segmentation import LoadParameters
-from segmentation.errors import MapFormatError, MapTooLargeError
+from segmentation.bags import DEFAULT_TOPIC, bag_format
+from segmentation.errors import MapFormatError, MapTooLargeError, ParameterError
 from segmentation.images import check_pixels, image_format
 from segmentation.io import parse_map_yaml
 
@@ -36,7 +40,9 @@ from .jobs import Job, MapSource
 from .params import Options, parse_load_parameters, parse_options
 from .settings import Settings
 
-__all__ = ["ACCEPTED_MEDIA_TYPES", "read_job", "media_type", "check_image_name", "sniff_image"]
+__all__ = [
+    "ACCEPTED_MEDIA_TYPES", "BAG_MEDIA_TYPES", "read_job", "media_type", "check_image_name", "sniff_image"
+]
 
 _PNM = ("image/x-portable-graymap", "image/x-portable-anymap", "image/x-portable-pixmap",
         "image/x-portable-bitmap")
@@ -51,9 +57,13 @@ IMAGE_MEDIA_TYPES: dict[str, str] = {  # media type -> segmentation.images forma
     "image/webp": "WebP",
 }
 _MEDIA_OF = {name: media for media, name in reversed(IMAGE_MEDIA_TYPES.items())}  # the first type per format
+BAG_MEDIA_TYPES = ("application/x-rosbag", "application/x-ros-bag", "application/mcap",
+                   "application/vnd.sqlite3")
 ACCEPTED_MEDIA_TYPES = (
-    "multipart/form-data", *IMAGE_MEDIA_TYPES, "application/octet-stream", "application/json"
+    "multipart/form-data", *IMAGE_MEDIA_TYPES, "application/octet-stream", "application/json",
+    *BAG_MEDIA_TYPES,
 )
+TOPIC_KEY = "topic"  # the bag topic to read the map from
 FORM_PARTS = ("yaml", "image")
 MAX_YAML_BYTES = 64 * 1024  # a map YAML is a few hundred bytes; PyYAML takes seconds per megabyte
 _MAX_PARTS = 16
@@ -170,10 +180,19 @@ async def read_job(request: Request, settings: Settings) -> Job:
         As :data:`service.errors.ERRORS` maps them.
     """
     media = media_type(request.headers.get("content-type"))
-    query: Iterable[tuple[str, str]] = request.query_params.multi_items()
+    items = request.query_params.multi_items()
+    query: Iterable[tuple[str, str]] = [(k, v) for k, v in items if k != TOPIC_KEY]
+    topics = [v for k, v in items if k == TOPIC_KEY]
     if media not in ACCEPTED_MEDIA_TYPES:
         given = f"Content-Type {media!r}" if media else "no Content-Type"
         raise UnsupportedMediaTypeError(f"{given}; accepted media types: {list(ACCEPTED_MEDIA_TYPES)}")
+    if media in BAG_MEDIA_TYPES or media == "application/octet-stream":
+        data = await request.body()
+        if media in BAG_MEDIA_TYPES or bag_format(data) is not None:
+            options, _ = parse_options(query, load_keys_allowed=False, image_keys_allowed=False)
+            return _job(MapSource("bag", data, topic=_topic(topics)), options, settings)
+    if topics:
+        raise ParameterError(f"{TOPIC_KEY!r} applies to a ROS bag body only (the topic to read the map from)")
     if media == "multipart/form-data":
         image, yaml_text = await _read_form(request, settings)
         load = _yaml_load_parameters(yaml_text) if yaml_text is not None else None
@@ -195,6 +214,16 @@ async def read_job(request: Request, settings: Settings) -> Job:
         sniff_image(data, declared=media)
         source = _image_source(data, load, settings)
     return _job(source, options, settings)
+
+
+def _topic(given: list[str]) -> str:
+    if len(given) > 1:
+        raise ParameterError(f"parameter {TOPIC_KEY!r} is given more than once")
+    topic = given[0].strip() if given else DEFAULT_TOPIC
+    plain = all(ch.isprintable() and not ch.isspace() for ch in topic)
+    if not topic.startswith("/") or len(topic) > 256 or not plain:
+        raise ParameterError(f"topic must be a ROS topic name such as /map, got {topic!r}")
+    return topic
 
 
 def _check_not_empty(data: bytes) -> None:

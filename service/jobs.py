@@ -14,9 +14,14 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+import numpy as np
+
 from segmentation import LoadParameters, OccupancyGrid, Segmentation, segment
+from segmentation.bags import DEFAULT_TOPIC, grid_from_bag
+from segmentation.carryover import Region
 from segmentation.errors import MapFormatError
 from segmentation.io import grid_from_image, grid_from_occupancy_json
+from segmentation.versions import VersionPlan, new_version
 
 from .formats import DEFAULT_FORMAT, get_format
 from .params import Options
@@ -31,17 +36,22 @@ __all__ = [
     "segment_stored_grid",
     "run_segmentation",
     "export",
+    "VersionJob",
+    "VersionResult",
+    "run_version",
     "warm_up",
 ]
 
 
 @dataclass(frozen=True)
 class MapSource:
-    """A map as received: image bytes with their load parameters, or OccupancyGrid JSON bytes."""
+    """A map as received: image bytes with their load parameters, OccupancyGrid JSON bytes, or a
+    ROS bag's bytes with the topic to read the map from."""
 
-    kind: Literal["image", "occupancy_json"]
+    kind: Literal["image", "occupancy_json", "bag"]
     data: bytes
     load: LoadParameters | None = None
+    topic: str | None = None
 
 
 @dataclass(frozen=True)
@@ -67,6 +77,8 @@ def load_grid(source: MapSource, *, max_pixels: int) -> OccupancyGrid:
     """Decode the map of ``source`` (pixel count checked from the header first)."""
     if source.kind == "image":
         return grid_from_image(source.data, source.load, max_pixels=max_pixels)
+    if source.kind == "bag":
+        return grid_from_bag(source.data, topic=source.topic or DEFAULT_TOPIC, max_pixels=max_pixels)
     try:
         doc = json.loads(source.data)
     except (ValueError, RecursionError) as err:  # UnicodeDecodeError is a ValueError
@@ -115,3 +127,34 @@ def export(job: Job) -> Answer:
 def warm_up() -> bool:
     """Nothing; importing this module in a fresh worker loads numpy, OpenCV and shapely."""
     return True
+
+
+@dataclass(frozen=True, eq=False)
+class VersionJob:
+    """A new scan of a stored map: the scan as received, how to segment it, and the current version."""
+
+    job: Job
+    current: Segmentation
+    regions: tuple[Region, ...]
+    next_region_id: int
+
+
+@dataclass(frozen=True, eq=False)
+class VersionResult:
+    """The new version's segmentation (ids carried over) and the plan that says what happened."""
+
+    segmentation: Segmentation
+    plan: VersionPlan
+
+
+def run_version(vjob: VersionJob) -> VersionResult:
+    """Load and segment the scan, register it to the current version and carry the regions over
+    (:func:`segmentation.versions.new_version`); the segmentation gets the plan's region ids."""
+    seg = run_segmentation(vjob.job)
+    t0 = time.perf_counter()
+    plan, new = new_version(
+        vjob.current.grid, vjob.regions, vjob.current.label_raster, seg, next_region_id=vjob.next_region_id
+    )
+    ids = np.array([r.region_id for r in sorted(plan.regions, key=lambda r: r.label)], np.int64)
+    timings = {**seg.timings, "carry_over": time.perf_counter() - t0}
+    return VersionResult(dataclasses.replace(new, region_ids=ids, timings=timings), plan)

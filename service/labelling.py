@@ -15,13 +15,14 @@ import numpy as np
 from polygons.named import NamedMap, named_map
 from segmentation import Segmentation
 from segmentation.carryover import Plan, plan_regions
+from segmentation.versions import VersionPlan
 
 from .caches import SHAPES
 from .formats import RegionNames, geojson, robot
 from .params import parse_output_options
 from .store import CATEGORIES, Labelling, MapInfo, Store
 
-__all__ = ["map_public", "region_names", "named", "labelling_fc", "apply_edit"]
+__all__ = ["map_public", "region_names", "named", "names_report", "labelling_fc", "apply_edit"]
 
 
 def map_public(info: MapInfo) -> dict[str, Any]:
@@ -44,7 +45,9 @@ def map_public(info: MapInfo) -> dict[str, Any]:
         "params": info.params,
         "n_regions": info.n_regions,
         "n_named": info.n_named,
-        "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png"},
+        "map_version": info.map_version,
+        "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png",
+                  "versions": f"{base}/versions"},
     }
 
 
@@ -66,11 +69,13 @@ def labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
     """The map's regions with their stored ids, names and categories, as GeoJSON."""
     key = (*lab.cache_key, *(options[p.name] for p in geojson.PARAMS))
     fc = SHAPES.get(key, lambda: geojson.feature_collection(lab.segmentation, options))
-    meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
+    meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision,
+            "map_version": lab.map.map_version}
     return _meta(geojson.with_names(fc, region_names(lab)), meta)
 
 
-def _report(plan: Plan) -> dict[str, Any]:
+def names_report(plan: Plan | VersionPlan) -> dict[str, Any]:
+    """What happened to every name: ``kept``, ``moved`` (with the overlaps), ``dropped`` (why)."""
     new_id = {r.label: r.region_id for r in plan.regions}
     return {
         "kept": [{"region_id": r.region_id, "name": r.name, "category": r.category} for r in plan.kept],
@@ -134,7 +139,7 @@ def apply_edit(
         }
         return {
             "map": None,
-            "names": _report(plan),
+            "names": names_report(plan),
             "created": created,
             "regions": _meta(geojson.with_names(fc, names), meta),
         }
@@ -146,4 +151,4 @@ def apply_edit(
         regions=plan.regions,
         next_region_id=plan.next_region_id,
     )
-    return {"map": map_public(info), "names": _report(plan), "created": created}
+    return {"map": map_public(info), "names": names_report(plan), "created": created}

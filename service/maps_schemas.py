@@ -54,6 +54,7 @@ class MapPublic(BaseModel):
     params: dict[str, Any]
     n_regions: int
     n_named: int = Field(description="regions with a name or a category")
+    map_version: int = Field(default=1, description="the current scan's number (POST .../versions adds one)")
     links: dict[str, str]
 
 
