@@ -45,11 +45,11 @@ def test_the_output_parameters_are_every_formats_once() -> None:
 
 
 def test_an_unknown_format_lists_the_known_ones() -> None:
-    with pytest.raises(ParameterError, match=r"unknown format 'kml'; known formats: \['geojson', 'png'\]"):
+    with pytest.raises(ParameterError, match=r"unknown format 'kml'; known formats: \['coverage', 'geojson'"):
         get_format("kml")
 
 
-@pytest.mark.parametrize("name", sorted(FORMATS))
+@pytest.mark.parametrize("name", sorted(n for n, f in FORMATS.items() if f.route is not None))
 def test_every_format_has_a_route_and_a_stored_export(client: TestClient, name: str) -> None:
     fmt = FORMATS[name]
     r = client.post(f"/v1{fmt.route}", files=_files())
@@ -63,6 +63,31 @@ def test_every_format_has_a_route_and_a_stored_export(client: TestClient, name: 
     described = {f["name"]: f for f in client.get("/v1/methods").json()["formats"]}
     assert described[name]["route"] == f"/v1{fmt.route}" and described[name]["media_type"] == fmt.media_type
     assert f"/v1{fmt.route}" in client.get("/openapi.json").json()["paths"]
+
+
+# the options each route-less format needs on a map whose regions have no names or categories
+STORED_ONLY = {
+    "nav2-keepout": "ids=1", "nav2-binary": "ids=1,2", "nav2-speed": "speed_percent=1:50",
+    "nav2-route-graph": "", "vda5050": "zone_type=BLOCKED", "coverage": "",
+    "geojson-wgs84": "lat_deg=47.4&lon_deg=8.5", "imdf": "lat_deg=47.4&lon_deg=8.5",
+}
+
+
+def test_the_route_less_formats_are_the_stored_only_ones() -> None:
+    assert set(STORED_ONLY) == {n for n, f in FORMATS.items() if f.route is None}
+
+
+@pytest.mark.parametrize("name", sorted(STORED_ONLY))
+def test_a_route_less_format_is_a_stored_export_and_no_post_route(client: TestClient, name: str) -> None:
+    fmt = FORMATS[name]
+    stored = client.post("/v1/maps?name=island", files=_files()).json()
+    r = client.get(f"/v1/maps/{stored['id']}/export/{name}?{STORED_ONLY[name]}")
+    assert r.status_code == 200, r.text
+    assert r.headers["content-type"].startswith(fmt.media_type) and r.headers["etag"] == '"1"'
+    assert r.content.startswith(b"PK" if fmt.media_type == "application/zip" else b"{")
+    described = {f["name"]: f for f in client.get("/v1/methods").json()["formats"]}
+    assert described[name]["route"] is None
+    assert described[name]["stored_route"] == f"/v1/maps/{{id}}/export/{name}"
 
 
 def test_a_stored_export_carries_the_names(client: TestClient) -> None:

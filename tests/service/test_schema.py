@@ -126,6 +126,12 @@ def test_upgrade_keeps_every_name(url: str, seg: Segmentation, versioned: bool,
             named = {r.region_id: r.name for r in lab.regions if r.name is not None}
             assert named == NAMES
             assert lab.segmentation.n_regions == seg.n_regions
+            # every existing map is its own version 1, with its grid and its names
+            (v,) = store.list_versions(map_id)
+            assert (v.number, v.current, v.registration, v.revision) == (1, True, None, lab.map.revision)
+            old = store.version_labelling(map_id, 1)
+            assert (old.segmentation.grid.cells == lab.segmentation.grid.cells).all()
+            assert {r.region_id: r.name for r in old.regions if r.name is not None} == NAMES
         assert [m.n_named for m in store.list_maps(robot_id="r1")] == [len(NAMES)] * 3
         # writing works on the upgraded schema, with ids beyond 32 bits where the database has them
         if url.startswith("postgresql"):
