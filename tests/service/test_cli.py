@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -39,6 +40,24 @@ def test_segment_in_another_format() -> None:
     assert r.returncode == 0 and r.stdout.startswith(b"\x89PNG\r\n\x1a\n"), r.stderr
     bad = run("segment", str(SAMPLES / "island.yaml"), "--format", "kml")
     assert bad.returncode == 2 and "invalid choice: 'kml'" in bad.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "member"),
+    [
+        (["--format", "nav2-keepout", "--ids", "1"], "keepout_mask.pgm"),
+        (["--format", "nav2-speed", "--speed-percent", "1:40,2:70"], "speed_mask.yaml"),
+    ],
+)
+def test_segment_in_a_robot_format(tmp_path: Path, args: list[str], member: str) -> None:
+    # this checkout's code (the console script may be installed from another one)
+    out = tmp_path / "mask.zip"
+    command = [sys.executable, "-m", "service.cli", "segment", str(SAMPLES / "floorplan.yaml"), *args]
+    r = subprocess.run([*command, "-o", str(out)], capture_output=True, text=True, timeout=120, check=False,
+                       cwd=SAMPLES.parent)
+    assert r.returncode == 0, r.stderr
+    with zipfile.ZipFile(out) as z:
+        assert member in z.namelist()
 
 
 def test_segment_to_stdout_with_parameters() -> None:
