@@ -137,26 +137,31 @@ def get_image(
     regions: bool = True,
     labels: bool = True,
     scale: Annotated[int | None, Query(ge=1, le=64)] = None,
+    map_version: Annotated[int | None, Query(ge=1, le=MAX_ID)] = None,
 ) -> Response:
     """The map with its regions coloured and named (``regions=false``: the plain occupancy grid, one
-    image pixel per cell unless ``scale`` is given, which the page draws its polygons over)."""
+    image pixel per cell unless ``scale`` is given, which the page draws its polygons over). A new
+    scan (``POST .../versions``) changes the grid: the plain picture is cached for good only when
+    ``map_version`` names the current version."""
     lab = store.labelling(map_id)
     seg = lab.segmentation
     if regions:
         picture = png.picture(seg, region_names(lab), scale=scale, show_labels=labels)
         return Response(picture, media_type="image/png", headers=etag(lab.map.version))
     plain = PLAIN_PICTURES.get(
-        (lab.store_key, map_id, scale),
+        (lab.store_key, map_id, lab.map.map_version, scale),
         lambda: bytes(
             polygons.render_png(
                 seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
             )
         ),
     )
-    # the grid of a map never changes and map ids are never reused
-    return Response(
-        plain, media_type="image/png", headers={"Cache-Control": "public, max-age=86400, immutable"}
-    )
+    # a version's grid never changes and map ids are never reused
+    if map_version == lab.map.map_version:
+        return Response(
+            plain, media_type="image/png", headers={"Cache-Control": "public, max-age=86400, immutable"}
+        )
+    return Response(plain, media_type="image/png", headers={"Cache-Control": "no-cache"})
 
 
 @router.get(

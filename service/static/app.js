@@ -308,9 +308,10 @@ async function openMap(id, { keepView = false } = {}) {
     const image = $("map-image");
     image.setAttribute("width", map.width);
     image.setAttribute("height", map.height);
-    image.setAttribute("href", `/v1/maps/${map.id}/image.png?regions=false`);
+    image.setAttribute("href", `/v1/maps/${map.id}/image.png?regions=false&map_version=${map.map_version}`);
     $("empty-note").hidden = true;
-    $("map-title").textContent = map.name + (map.robot_id ? ` (${map.robot_id})` : "");
+    $("map-title").textContent = map.name + (map.robot_id ? ` (${map.robot_id})` : "") +
+      (map.map_version > 1 ? ` · version ${map.map_version}` : "");
     $("map-select").value = String(map.id);
     $("download-link").href = `/v1/maps/${map.id}/regions`;
     $("download-link").setAttribute("download", `${map.name.replace(/[^\w.-]+/g, "_")}.geojson`);

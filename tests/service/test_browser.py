@@ -2,19 +2,25 @@
 
 A real server runs in its own process; the page is used as a person would: upload a sample map,
 see its regions, click one and name it, reload, find the name; move the threshold slider and see
-the count change; merge and split. Screenshots go to ``test-output/``.
+the count change; merge and split; a second scan of a named map shows the names carried over.
+Screenshots go to ``test-output/``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import httpx
+import numpy as np
 import pytest
 from _browser import TIMEOUT_MS, chromium, click_region, idle
 from _server import ROOT, ServerProcess
+
+from segmentation import load_map
+from service.tools.versions_bench import simulate_scan
 
 pytestmark = pytest.mark.browser
 
@@ -242,3 +248,45 @@ def test_small_and_large_maps_stay_responsive(
     assert max(frames) < 500, frames
     OUT.mkdir(exist_ok=True)
     page.screenshot(path=str(OUT / f"browser-{name}-zoomed.png"))
+
+
+def test_a_second_version_shows_its_carried_names(browser: Any, server: ServerProcess) -> None:
+    files = {"yaml": ("floorplan.yaml", (SAMPLES / "floorplan.yaml").read_bytes()),
+             "image": ("floorplan.pgm", (SAMPLES / "floorplan.pgm").read_bytes())}
+    created = httpx.post(f"{server.url}/v1/maps?name=Rescanned", files=files, timeout=60).json()
+    map_id = created["id"]
+    fc = httpx.get(f"{server.url}/v1/maps/{map_id}/regions").json()
+    ids = [f["id"] for f in fc["features"] if f["properties"]["kind"] == "region"]
+    for rid in ids:
+        r = httpx.patch(f"{server.url}/v1/maps/{map_id}/regions/{rid}", json={"name": f"Room {rid}"},
+                        headers={"If-Match": "*"})
+        assert r.status_code == 200, r.text
+    grid = simulate_scan(load_map(SAMPLES / "floorplan.yaml"), rotation_deg=90.0,
+                         rng=np.random.default_rng(5)).grid
+    x, y, yaw = grid.origin
+    msg = {"info": {"resolution": grid.resolution, "width": grid.width, "height": grid.height,
+                    "origin": {"position": {"x": x, "y": y, "z": 0},
+                               "orientation": {"z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}}},
+           "data": grid.cells.ravel().tolist()}
+    r = httpx.post(f"{server.url}/v1/maps/{map_id}/versions", json=msg, timeout=120)
+    assert r.status_code == 201, r.text
+    carried = {k["name"] for k in r.json()["names"]["kept"]} | {m["name"] for m in r.json()["names"]["moved"]}
+    assert len(carried) >= len(ids) - 1
+    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+    pg = ctx.new_page()
+    pg.set_default_timeout(TIMEOUT_MS)
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        pg.goto(f"{server.url}/#map={map_id}")
+        pg.wait_for_selector("body[data-started='1']")
+        pg.wait_for_function("document.getElementById('map-title').textContent.includes('version 2')")
+        idle(pg)
+        assert pg.get_attribute("#map-image", "width") == str(grid.width)  # the new scan's grid
+        shown = {t.strip() for t in pg.locator("#labels-layer text").all_text_contents()}
+        assert carried <= shown
+        OUT.mkdir(exist_ok=True)
+        pg.screenshot(path=str(OUT / "browser-version-2.png"))
+    finally:
+        ctx.close()
+    assert errors == [], f"JavaScript errors on the page: {errors}"
