@@ -25,6 +25,7 @@ __all__ = ["router"]
 router = APIRouter(prefix="/v1", tags=["robots"])
 MAX_POINTS = 1000  # points per locate request
 _LOCATE_KEYS = ("x", "y", "points", "tolerance_m")
+_DECIMALS = 6  # micrometres: the cell-boundary arithmetic leaves 1e-15 m noise in the last digits
 
 
 def _number(text: str, what: str) -> float:
@@ -103,6 +104,10 @@ def locate_points(
     }
 
 
+def _xy(point: tuple[float, float]) -> list[float]:
+    return [round(point[0], _DECIMALS), round(point[1], _DECIMALS)]
+
+
 def _ref(text: str) -> int | str:
     """A region given by id (digits) or by name (anything else)."""
     t = text.strip()
@@ -137,9 +142,9 @@ def route_between(
         "version": lab.map.version,
         "regions": [{"region_id": rid, "name": nm.name(rid), "category": nm.category(rid)}
                     for rid in r.regions],
-        "passages": [{"from_region": p.from_region, "to_region": p.to_region, "midpoint": list(p.midpoint),
-                      "width_m": p.width_m} for p in r.passages],
-        "start": list(r.start),
-        "end": list(r.end),
-        "distance_m": r.length_m,
+        "passages": [{"from_region": p.from_region, "to_region": p.to_region, "midpoint": _xy(p.midpoint),
+                      "width_m": round(p.width_m, _DECIMALS)} for p in r.passages],
+        "start": _xy(r.start),
+        "end": _xy(r.end),
+        "distance_m": round(r.length_m, _DECIMALS),
     }
