@@ -242,7 +242,8 @@ def test_spectral_k_sets_the_number_of_clusters(client: TestClient) -> None:
         ("max_depth=99", "invalid_parameter", ["max_depth", "24"]),
         ("mixed=sometimes", "invalid_parameter", ["mixed", "strict", "majority"]),
         ("min_region_m2=nan", "invalid_parameter", ["min_region_m2"]),
-        ("frame=wgs84", "invalid_parameter", ["frame", "map", "pixel"]),
+        ("frame=utm", "invalid_parameter", ["frame", "map", "pixel", "wgs84"]),
+        ("frame=wgs84", "invalid_parameter", ["lat_deg", "lon_deg"]),  # WGS 84 needs the map's anchor
         ("simplify_m=-0.1", "invalid_parameter", ["simplify_m"]),
         ("convex_parts=maybe", "invalid_parameter", ["convex_parts", "true or false"]),
         ("bogus=1", "invalid_parameter", ["bogus", "accepted", "threshold"]),
