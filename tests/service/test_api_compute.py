@@ -452,7 +452,11 @@ def test_methods_lists_the_registry_and_the_limits(client: TestClient) -> None:
     for m in body["methods"]:
         assert m["params"] == [p.describe() for p in METHODS[m["name"]].params]
         assert m["aliases"] == list(METHODS[m["name"]].aliases)
-    assert {p["name"] for p in body["output_params"]} == {"frame", "simplify_m", "convex_parts"}
+    assert {p["name"] for p in body["output_params"]} == {
+        "frame", "simplify_m", "convex_parts",  # GeoJSON's
+        "lat_deg", "lon_deg", "heading_deg",  # frame=wgs84 and the WGS 84 exports
+        "ids", "categories", "speed_percent", "frame_id", "zone_type", "zone_parameters", "namespace",
+    }
     assert {p["name"] for p in body["load_params"]} >= {"resolution", "origin", "negate", "mode"}
     assert body["limits"]["max_body_bytes"] == LIMITS["max_body_bytes"]
     assert body["limits"]["max_pixels"] == LIMITS["max_pixels"]

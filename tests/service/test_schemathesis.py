@@ -46,6 +46,7 @@ _ALLOW = ("OPTIONS answers 405 with only one method in Allow: Starlette matches 
 KNOWN: dict[str, str] = {
     "POST /v1/maps": _ALLOW,
     "GET /v1/maps/{map_id}": _ALLOW,
+    "POST /v1/maps/{map_id}/versions": _ALLOW,
 }
 
 
