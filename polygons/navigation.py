@@ -93,19 +93,21 @@ def goal_poses(named: NamedMap) -> dict[int, GoalPose]:
     dist = clearance(grid.free, grid.resolution).dist[: grid.height, : grid.width].ravel()
     ids = named.id_raster.ravel()
     n = int(named.ids.max()) + 1
+    cells = np.flatnonzero(ids != NO_REGION)  # only region cells: walls and unknown space never count
+    lab, d = ids[cells], dist[cells]
     best = np.full(n, -np.inf, dtype=np.float32)
-    np.maximum.at(best, ids, dist)
-    inside = ids != NO_REGION
-    r_all, c_all = np.divmod(np.arange(ids.size), grid.width)
-    count = np.bincount(ids[inside], minlength=n).clip(min=1)
-    mid_r = np.bincount(ids[inside], weights=r_all[inside], minlength=n) / count
-    mid_c = np.bincount(ids[inside], weights=c_all[inside], minlength=n) / count
+    np.maximum.at(best, lab, d)
+    rows, cols = np.divmod(cells, grid.width)
+    count = np.bincount(lab, minlength=n).clip(min=1)
+    mid_r = np.bincount(lab, weights=rows, minlength=n) / count
+    mid_c = np.bincount(lab, weights=cols, minlength=n) / count
     # the clearance plateau (a corridor's whole axis) ends wherever the cells do; the cell of
     # it nearest the region's centroid is a goal in the middle of the corridor, not at its end
-    near = np.flatnonzero(inside & (dist >= best[ids] - grid.resolution))
-    off = (r_all[near] - mid_r[ids[near]]) ** 2 + (c_all[near] - mid_c[ids[near]]) ** 2
-    order = np.lexsort((near, off, ids[near]))
-    _, first = np.unique(ids[near][order], return_index=True)
+    sel = d >= best[lab] - grid.resolution
+    near, at = cells[sel], lab[sel]
+    off = (rows[sel] - mid_r[at]) ** 2 + (cols[sel] - mid_c[at]) ** 2
+    order = np.lexsort((near, off, at))
+    _, first = np.unique(at[order], return_index=True)
     pick = near[order][first]
     r, c = np.divmod(pick, grid.width)
     xy = grid.grid_to_map(np.stack([c + 0.5, r + 0.5], axis=1))
