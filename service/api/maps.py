@@ -178,7 +178,7 @@ def export_map(map_id: MapId, format_name: FormatName, request: Request, store: 
     options = parse_output_options(request.query_params.multi_items())
     lab = store.labelling(map_id)
     # what names the map in the exports that need a stable key (VDA 5050 mapId, IMDF UUIDs)
-    key = {"map_key": f"regionmap-map-{map_id}"}
+    key = {"map_key": f"regionmap-map-{map_id}", "map_etag": lab.map.version}
     body = fmt.export(lab.segmentation, region_names(lab), {**options, **key})
     filename = f"map-{map_id}-{fmt.name}{fmt.suffix}"
     return Response(body, media_type=fmt.media_type, headers={

@@ -10,6 +10,7 @@ line (``regionmap segment --format <name>``).
 
 from __future__ import annotations
 
+import hashlib
 import json
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
@@ -131,12 +132,19 @@ def _zone_set(options: Mapping[str, Any]) -> dict[str, Any]:
     if zone_type is None:
         raise ParameterError(f"vda5050 needs zone_type, one of {list(ZONE_PARAMETERS)}")
     map_id = options.get("map_key") or "map"
+    chosen = _selection(options)
+    parameters = _zone_parameters(options["zone_parameters"])
+    # a zone set's content must never change under one id: the id names the map's version (ETag)
+    # and a digest of what chose and shaped the zones
+    what = json.dumps([zone_type, parameters, chosen, options["simplify_m"]], sort_keys=True)
+    digest = hashlib.sha256(what.encode()).hexdigest()[:12]
+    version = options.get("map_etag")
     return {
-        **_selection(options),
+        **chosen,
         "zone_type": zone_type,
-        "parameters": _zone_parameters(options["zone_parameters"]),
+        "parameters": parameters,
         "map_id": map_id,
-        "zone_set_id": f"{map_id}-{zone_type.lower()}",
+        "zone_set_id": f"{map_id}-{'' if version is None else f'v{version}-'}{digest}",
         "timestamp": datetime.now(UTC),
         "simplify_m": options["simplify_m"],
     }

@@ -217,6 +217,9 @@ def test_the_route_graph_vda5050_and_coverage_exports(client: TestClient, named:
                                                    "zone_parameters": '{"maximumSpeed": 0.5}'}).json()
     assert {z["zoneType"] for z in zones["zoneSet"]["zones"]} == {"SPEED_LIMIT"}
     assert zones["zoneSet"]["mapId"] == f"regionmap-map-{named['id']}"
+    assert zones["zoneSet"]["zoneSetId"].startswith(f"regionmap-map-{named['id']}-v")
+    blocked = client.get(f"{base}/vda5050", params={"zone_type": "BLOCKED"}).json()
+    assert blocked["zoneSet"]["zoneSetId"] != zones["zoneSet"]["zoneSetId"]  # other content, other id
     fields = client.get(f"{base}/coverage", params={"categories": "kitchen"})
     assert fields.status_code == 200, fields.text
     missing = client.get(f"{base}/vda5050")
