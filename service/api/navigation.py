@@ -63,11 +63,24 @@ def parse_points(items: list[tuple[str, str]]) -> list[tuple[float, float]]:
     return pts
 
 
+def _query(name: str, schema: dict[str, Any], description: str) -> dict[str, Any]:
+    return {"name": name, "in": "query", "required": False, "schema": schema, "description": description}
+
+
+# the points are read from the query by parse_points (repeated keys); OpenAPI gets them written out
+_POINT_PARAMETERS = [
+    _query("x", {"type": "array", "items": {"type": "number"}}, "map-frame x of each point, m (repeat)"),
+    _query("y", {"type": "array", "items": {"type": "number"}}, "map-frame y of each point, m (repeat)"),
+    _query("points", {"type": "string"}, "points as x1,y1;x2,y2 (map frame, m)"),
+]
+
+
 @router.get(
     "/maps/{map_id:int}/locate",
     summary="The region at each point (where am I)",
     response_model=LocatePublic,
     responses=responses(404, 422),
+    openapi_extra={"parameters": _POINT_PARAMETERS},
 )
 def locate_points(
     map_id: MapId,
