@@ -268,7 +268,8 @@ def _relabel(n: int, joins: dict[int, int]) -> NDArray[np.int32]:
 def relabel_segmentation(seg: Segmentation, relabel: NDArray[np.integer]) -> Segmentation:
     """``seg`` with its raster labels mapped through ``relabel`` (from :class:`VersionPlan`).
 
-    Leaves dropped as noise (-1) stay dropped; ``n_regions`` counts the labels left.
+    Leaves dropped as noise (-1) stay dropped; ``n_regions`` counts the labels left, and
+    ``region_ids`` are ``1..n_regions`` (give it the plan's ids, ``VersionPlan.regions`` by label).
     """
     relabel = np.asarray(relabel)
     if len(relabel) != seg.n_regions + 1 or relabel[0] != NO_REGION:
@@ -280,11 +281,14 @@ def relabel_segmentation(seg: Segmentation, relabel: NDArray[np.integer]) -> Seg
         return seg
     leaf = seg.leaf_labels
     leaf_labels = np.where(leaf >= 0, relabel[np.maximum(leaf, 0) + 1].astype(np.int64) - 1, -1)
+    n = int(relabel.max())
     return replace(
         seg,
         leaf_labels=leaf_labels,
         label_raster=relabel[seg.label_raster].astype(np.int32),
-        n_regions=int(relabel.max()),
+        n_regions=n,
+        # the plan's ids go on by label (VersionPlan.regions); until then, the labels themselves
+        region_ids=np.arange(1, n + 1, dtype=np.int64),
     )
 
 

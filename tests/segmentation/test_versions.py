@@ -139,7 +139,9 @@ def relabel_segmentation_input(seg):
 
     leaf_labels = (seg.leaves.col >= 4).astype(np.int64)
     raster = np.where(np.arange(8)[None, :] >= 4, 2, 1).repeat(8, axis=0).astype(np.int32)
-    return replace(seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=2)
+    return replace(
+        seg, leaf_labels=leaf_labels, label_raster=raster, n_regions=2, region_ids=np.array([1, 2])
+    )
 
 
 @pytest.mark.parametrize(
@@ -256,9 +258,17 @@ def test_unknown_and_occupied_cells_are_not_rooms():
 
 # ----- invariants over generated rasters -----
 
+def _dense(a):
+    """Labels 1..n where ``a`` has n distinct positive values, as a segmentation's label raster has."""
+    out = np.zeros_like(a)
+    positive = a > 0
+    out[positive] = np.searchsorted(np.unique(a[positive]), a[positive]) + 1
+    return out
+
+
 label_rasters = arrays(
     np.int32, st.tuples(st.integers(1, 12), st.integers(1, 12)), elements=st.integers(0, 5)
-)
+).map(_dense)
 
 
 @settings(max_examples=60, deadline=None)
@@ -291,7 +301,7 @@ def test_the_same_labelling_keeps_every_region(labels):
 @settings(max_examples=60, deadline=None)
 @given(current=label_rasters, data=st.data())
 def test_every_named_region_is_kept_moved_or_dropped_once(current, data):
-    new = data.draw(arrays(np.int32, current.shape, elements=st.integers(0, 5)))
+    new = _dense(data.draw(arrays(np.int32, current.shape, elements=st.integers(0, 5))))
     present = sorted(int(v) for v in np.unique(current) if v > 0)
     regions = [Region(10 + k, k, f"r{k}") for k in present]
     plan = carry_over_version(regions, current, new, registration(IDENTITY), next_region_id=100)

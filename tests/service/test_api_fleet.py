@@ -361,3 +361,19 @@ def test_a_ros2_bag_is_a_map_body(client: TestClient, tmp_path: Path) -> None:
     png = client.post("/v1/segment?topic=/map", content=(SAMPLES / "island.pgm").read_bytes(),
                       headers={"Content-Type": "image/x-portable-graymap"})
     assert (png.status_code, png.json()["type"]) == (422, "invalid_parameter")
+
+
+def test_pieces_put_back_into_a_room_are_reported(client: TestClient) -> None:
+    # new furniture splits rooms of the cluttered floor; the pieces join the room they lie in
+    r = client.post("/v1/maps?name=cluttered", files=_files("floorplan_clutter"))
+    map_id = r.json()["id"]
+    for f in regions(client.get(f"/v1/maps/{map_id}/regions").json()):
+        client.patch(f"/v1/maps/{map_id}/regions/{f['id']}", json={"name": f"room {f['id']}"},
+                     headers={"If-Match": "*"})
+    old = load_map(SAMPLES / "floorplan_clutter.yaml")
+    scan = simulate_scan(old, rotation_deg=25.0, rng=np.random.default_rng(0))
+    r = client.post(f"/v1/maps/{map_id}/versions", json=grid_json(scan.grid))
+    assert r.status_code == 201, r.text
+    absorbed = r.json()["names"]["absorbed"]
+    ids = {f["id"] for f in regions(client.get(f"/v1/maps/{map_id}/regions").json())}
+    assert absorbed and {a["into_region"] for a in absorbed} <= ids
