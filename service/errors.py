@@ -27,14 +27,17 @@ from segmentation.errors import (
     MapFormatError,
     MapNotFoundError,
     MapTooLargeError,
+    NoRouteError,
     ParameterError,
     RegionMapError,
+    RegionNotFoundError,
+    RegistrationError,
     UnknownMethodError,
 )
 
 from .schema import SchemaError
 from .schemas import ErrorPublic
-from .store import MapNotStoredError, RegionNotStoredError, VersionMismatchError
+from .store import MapNotStoredError, MapVersionNotStoredError, RegionNotStoredError, VersionMismatchError
 
 __all__ = [
     "ServiceError",
@@ -47,6 +50,7 @@ __all__ = [
     "UnauthorizedError",
     "ForbiddenError",
     "PreconditionRequiredError",
+    "OutsideMapError",
     "ERRORS",
     "responses",
     "error_status",
@@ -93,6 +97,10 @@ class ForbiddenError(ServiceError, PermissionError):
     """The request carries an API token, but not the right one."""
 
 
+class OutsideMapError(ServiceError, LookupError):
+    """Every point a robot asked about lies beyond the map's grid."""
+
+
 class PreconditionRequiredError(ServiceError, ValueError):
     """A write that must say which version it is based on (``If-Match``) does not."""
 
@@ -116,7 +124,15 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (ForbiddenError, 403, "forbidden", "the API token is wrong"),
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
+    (MapVersionNotStoredError, 404, "version_not_found", "no such version of the map"),
     (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),
+    (OutsideMapError, 404, "outside_map", "every point asked lies outside the map"),
+    (RegionNotFoundError, 404, "region_not_found", "no region with that id or name in the map"),
+    # both regions exist and the request is well formed, but no chain of passages joins them: a
+    # fact about the map the client cannot fix by asking for another resource, so not a 404
+    (NoRouteError, 422, "no_route", "no chain of passages joins the two regions"),
+    (RegistrationError, 422, "registration_failed", "the new scan fits the current map too poorly "
+     "(a different floor?)"),
     (VersionMismatchError, 412, "version_mismatch", "If-Match names an older version: fetch it again"),
     (RequestValidationError, 422, "request_validation", "a request field of the wrong type or range"),
     (SchemaError, 503, "schema_mismatch", "the database schema is older or newer: run regionmap db upgrade"),

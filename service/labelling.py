@@ -12,15 +12,17 @@ from typing import Any
 
 import numpy as np
 
+from polygons.named import NamedMap, named_map
 from segmentation import Segmentation
 from segmentation.carryover import Plan, plan_regions
+from segmentation.versions import VersionPlan
 
 from .caches import SHAPES
-from .formats import RegionNames, geojson
+from .formats import RegionNames, geojson, robot
 from .params import parse_output_options
 from .store import CATEGORIES, Labelling, MapInfo, Store
 
-__all__ = ["map_public", "region_names", "labelling_fc", "apply_edit"]
+__all__ = ["map_public", "region_names", "named", "names_report", "labelling_fc", "apply_edit"]
 
 
 def map_public(info: MapInfo) -> dict[str, Any]:
@@ -44,13 +46,20 @@ def map_public(info: MapInfo) -> dict[str, Any]:
         "n_regions": info.n_regions,
         "n_named": info.n_named,
         "warnings": list(info.warnings),
-        "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png"},
+        "map_version": info.map_version,
+        "links": {"self": base, "regions": f"{base}/regions", "image": f"{base}/image.png",
+                  "versions": f"{base}/versions"},
     }
 
 
 def region_names(lab: Labelling) -> dict[int, RegionNames]:
     """What a person said each region of the map is, by region id."""
     return {r.region_id: RegionNames(r.name, r.category) for r in lab.regions}
+
+
+def named(lab: Labelling) -> NamedMap:
+    """The map's current regions as the robot queries and the exports read them (:mod:`polygons.named`)."""
+    return named_map(lab.segmentation, region_names(lab), region_ids=robot.region_ids(lab.segmentation))
 
 
 def _meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
@@ -61,11 +70,13 @@ def labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
     """The map's regions with their stored ids, names and categories, as GeoJSON."""
     key = (*lab.cache_key, *(options[p.name] for p in geojson.PARAMS))
     fc = SHAPES.get(key, lambda: geojson.feature_collection(lab.segmentation, options))
-    meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
+    meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision,
+            "map_version": lab.map.map_version}
     return _meta(geojson.with_names(fc, region_names(lab)), meta)
 
 
-def _report(plan: Plan) -> dict[str, Any]:
+def names_report(plan: Plan | VersionPlan) -> dict[str, Any]:
+    """What happened to every name: ``kept``, ``moved`` (with the overlaps), ``dropped`` (why)."""
     new_id = {r.label: r.region_id for r in plan.regions}
     return {
         "kept": [{"region_id": r.region_id, "name": r.name, "category": r.category} for r in plan.kept],
@@ -129,7 +140,7 @@ def apply_edit(
         }
         return {
             "map": None,
-            "names": _report(plan),
+            "names": names_report(plan),
             "created": created,
             "regions": _meta(geojson.with_names(fc, names), meta),
         }
@@ -141,4 +152,4 @@ def apply_edit(
         regions=plan.regions,
         next_region_id=plan.next_region_id,
     )
-    return {"map": map_public(info), "names": _report(plan), "created": created}
+    return {"map": map_public(info), "names": names_report(plan), "created": created}

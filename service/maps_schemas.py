@@ -59,6 +59,7 @@ class MapPublic(BaseModel):
         description="what loading the map noticed (a map_saver image's gray 205 kept unknown, YAML keys "
                     "ignored), as regionmap.warnings of POST /v1/segment"
     )
+    map_version: int = Field(default=1, description="the current scan's number (POST .../versions adds one)")
     links: dict[str, str]
 
 

@@ -242,7 +242,8 @@ def test_spectral_k_sets_the_number_of_clusters(client: TestClient) -> None:
         ("max_depth=99", "invalid_parameter", ["max_depth", "24"]),
         ("mixed=sometimes", "invalid_parameter", ["mixed", "strict", "majority"]),
         ("min_region_m2=nan", "invalid_parameter", ["min_region_m2"]),
-        ("frame=wgs84", "invalid_parameter", ["frame", "map", "pixel"]),
+        ("frame=utm", "invalid_parameter", ["frame", "map", "pixel", "wgs84"]),
+        ("frame=wgs84", "invalid_parameter", ["lat_deg", "lon_deg"]),  # WGS 84 needs the map's anchor
         ("simplify_m=-0.1", "invalid_parameter", ["simplify_m"]),
         ("convex_parts=maybe", "invalid_parameter", ["convex_parts", "true or false"]),
         ("bogus=1", "invalid_parameter", ["bogus", "accepted", "threshold"]),
@@ -451,7 +452,11 @@ def test_methods_lists_the_registry_and_the_limits(client: TestClient) -> None:
     for m in body["methods"]:
         assert m["params"] == [p.describe() for p in METHODS[m["name"]].params]
         assert m["aliases"] == list(METHODS[m["name"]].aliases)
-    assert {p["name"] for p in body["output_params"]} == {"frame", "simplify_m", "convex_parts"}
+    assert {p["name"] for p in body["output_params"]} == {
+        "frame", "simplify_m", "convex_parts",  # GeoJSON's
+        "lat_deg", "lon_deg", "heading_deg",  # frame=wgs84 and the WGS 84 exports
+        "ids", "categories", "speed_percent", "frame_id", "zone_type", "zone_parameters", "namespace",
+    }
     assert {p["name"] for p in body["load_params"]} >= {"resolution", "origin", "negate", "mode"}
     assert body["limits"]["max_body_bytes"] == LIMITS["max_body_bytes"]
     assert body["limits"]["max_pixels"] == LIMITS["max_pixels"]
