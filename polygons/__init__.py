@@ -8,7 +8,7 @@ Geometry is built in grid coordinates and transformed to the ``"map"`` frame (me
 
 from .geojson import to_feature_collection
 from .rasterize import regions_to_label_raster
-from .render import render_png
+from .render import picture_scale, render_png
 from .shapes import Rectangles, RegionShapes, rectangles, region_shapes
 from .topology import Passages, passages
 
@@ -20,6 +20,7 @@ __all__ = [
     "rectangles",
     "region_shapes",
     "regions_to_label_raster",
+    "picture_scale",
     "render_png",
     "to_feature_collection",
 ]

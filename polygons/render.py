@@ -25,7 +25,7 @@ from ._common import check_names, resolve_source
 from .shapes import region_shapes
 from .topology import passages
 
-__all__ = ["PALETTE", "render_png"]
+__all__ = ["PALETTE", "picture_scale", "render_png"]
 
 # BGR, a qualitative palette (Tableau 10 + 2) that stays readable blended over light grey.
 PALETTE = np.array(
@@ -68,7 +68,9 @@ def _colours(n: int, pairs: NDArray[np.int64]) -> NDArray[np.uint8]:
     return PALETTE[choice]
 
 
-def _auto_scale(grid: OccupancyGrid, scale: int | None) -> int:
+def picture_scale(grid: OccupancyGrid, scale: int | None) -> int:
+    """The upscaling factor :func:`render_png` draws ``grid`` at: ``scale``, checked, or by default
+    enough for about 480 px on the long side; the picture is ``(height * f, width * f)`` pixels."""
     if scale is None:
         return int(min(_MAX_AUTO_SCALE, max(1, math.ceil(_MIN_SIDE_PX / max(grid.width, grid.height, 1)))))
     if (
@@ -197,7 +199,7 @@ def render_png(
         The same input gives the same bytes.
     """
     raster, grid, seg = resolve_source(source, grid)
-    factor = _auto_scale(grid, scale)
+    factor = picture_scale(grid, scale)
     region_ids = seg.region_ids if seg is not None else None
     shapes = region_shapes(raster, grid, frame="pixel", region_ids=region_ids)
     names = check_names(names, shapes.ids)

@@ -18,25 +18,66 @@ T = TypeVar("T")
 
 
 class Lru:
-    """A small thread-safe least-recently-used cache; ``get(key, compute)`` computes on a miss."""
+    """A thread-safe least-recently-used cache of at most ``size`` entries weighing at most
+    ``max_bytes`` together (``weigh(value)``: its bytes); ``get(key, compute)`` computes on a miss.
 
-    def __init__(self, size: int) -> None:
-        self._items: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
+    A value heavier than ``max_bytes`` is handed back but not kept.
+    """
+
+    def __init__(self, size: int, *, max_bytes: int | None = None,
+                 weigh: Callable[[Any], int] = lambda value: 0) -> None:
+        self._items: OrderedDict[tuple[Any, ...], tuple[Any, int]] = OrderedDict()
         self._size = size
+        self._max_bytes = max_bytes
+        self._weigh = weigh
+        self._bytes = 0
         self._lock = threading.Lock()
 
+    @property
+    def nbytes(self) -> int:
+        """What the kept values weigh together."""
+        return self._bytes
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def peek(self, key: tuple[Any, ...]) -> Any | None:
+        """The value kept for ``key`` (now the most recently used), or None."""
+        with self._lock:
+            if key not in self._items:
+                return None
+            self._items.move_to_end(key)
+            return self._items[key][0]
+
+    def put(self, key: tuple[Any, ...], value: Any) -> None:
+        """Keep ``value`` for ``key``, dropping the least recently used entries beyond the bounds."""
+        weight = self._weigh(value)
+        with self._lock:
+            old = self._items.pop(key, None)
+            if old is not None:
+                self._bytes -= old[1]
+            if self._max_bytes is not None and weight > self._max_bytes:
+                return
+            self._items[key] = (value, weight)
+            self._bytes += weight
+            while len(self._items) > self._size or (
+                self._max_bytes is not None and self._bytes > self._max_bytes
+            ):
+                _, (_, dropped) = self._items.popitem(last=False)
+                self._bytes -= dropped
+
     def get(self, key: tuple[Any, ...], compute: Callable[[], T]) -> T:
-        with self._lock:
-            if key in self._items:
-                self._items.move_to_end(key)
-                return cast(T, self._items[key])
+        hit = self.peek(key)
+        if hit is not None:
+            return cast(T, hit)
         value = compute()
-        with self._lock:
-            self._items[key] = value
-            while len(self._items) > self._size:
-                self._items.popitem(last=False)
+        self.put(key, value)
         return value
 
 
-SHAPES = Lru(16)  # region FeatureCollections by (store, segmentation row, output options)
-PLAIN_PICTURES = Lru(8)  # PNGs of a map's plain grid by (store, map id, scale)
+# In a worker process: region FeatureCollections by (store, segmentation row, output options). A
+# worker is memory-capped and a FeatureCollection's size is not known without serialising it, so
+# this one is bounded in entries.
+SHAPES = Lru(4)
+# In the server: PNGs of a map's plain grid by (store, map id, scale), bounded in bytes.
+PLAIN_PICTURES = Lru(64, max_bytes=32 * 2**20, weigh=len)

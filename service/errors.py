@@ -41,6 +41,8 @@ __all__ = [
     "UnsupportedMediaTypeError",
     "BodyTooLargeError",
     "BodyTimeoutError",
+    "PictureTooLargeError",
+    "QueueFullError",
     "ComputeTimeoutError",
     "ComputeMemoryError",
     "WorkerCrashedError",
@@ -71,6 +73,14 @@ class BodyTooLargeError(ServiceError, ValueError):
 
 class BodyTimeoutError(ServiceError, TimeoutError):
     """The request body did not arrive within ``REGIONMAP_BODY_TIMEOUT_S``."""
+
+
+class PictureTooLargeError(ServiceError, ValueError):
+    """A picture of more pixels than ``REGIONMAP_MAX_PICTURE_PIXELS``; the message has the largest scale."""
+
+
+class QueueFullError(ServiceError, RuntimeError):
+    """Every worker is busy and ``REGIONMAP_MAX_QUEUED`` requests already wait for one."""
 
 
 class ComputeTimeoutError(ServiceError, TimeoutError):
@@ -108,6 +118,8 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (MapFormatError, 422, "invalid_map", "a malformed map"),
     (UnsupportedMediaTypeError, 415, "unsupported_media_type", "a Content-Type not read here"),
     (BodyTooLargeError, 413, "body_too_large", "a body longer than the server's limit"),
+    (PictureTooLargeError, 422, "picture_too_large", "a picture of more pixels than the server draws"),
+    (QueueFullError, 503, "queue_full", "every worker is busy and the queue is full; retry later"),
     (ComputeTimeoutError, 503, "timeout", "the time limit passed, or no worker was free; retry later"),
     (WorkerCrashedError, 503, "worker_crashed", "the worker died; retry later"),
     (ComputeMemoryError, 413, "memory_limit", "more memory than a worker may use"),

@@ -14,11 +14,25 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from segmentation import LoadParameters, OccupancyGrid, Segmentation, segment
+import numpy as np
+
+import polygons
+from segmentation import (
+    LoadParameters,
+    OccupancyGrid,
+    ParameterError,
+    Segmentation,
+    edits,
+    resegment,
+    segment,
+)
+from segmentation.carryover import Region
 from segmentation.errors import MapFormatError
 from segmentation.io import grid_from_image, grid_from_occupancy_json
 
-from .formats import DEFAULT_FORMAT, get_format
+from .caches import SHAPES
+from .formats import DEFAULT_FORMAT, geojson, get_format, png
+from .labelling import Edit, StoredMap, plan_edit, region_meta
 from .params import Options
 
 __all__ = [
@@ -31,6 +45,12 @@ __all__ = [
     "segment_stored_grid",
     "run_segmentation",
     "export",
+    "stored_regions",
+    "stored_picture",
+    "plain_picture",
+    "stored_export",
+    "EditJob",
+    "edit",
     "warm_up",
 ]
 
@@ -110,6 +130,82 @@ def export(job: Job) -> Answer:
     t0 = time.perf_counter()
     body = get_format(job.format).export(seg, {}, job.options.output)
     return Answer(body, {**seg.timings, job.format: time.perf_counter() - t0})
+
+
+def _shapes(stored: StoredMap, options: dict[str, Any]) -> dict[str, Any]:
+    key = (*stored.cache_key, *(options[p.name] for p in geojson.PARAMS))
+    return SHAPES.get(key, lambda: geojson.feature_collection(stored.segmentation, options))
+
+
+def stored_regions(stored: StoredMap, options: dict[str, Any]) -> bytes:
+    """The map's regions with their ids, names and categories, as GeoJSON bytes."""
+    fc = region_meta(geojson.with_names(_shapes(stored, options), stored.names), stored.meta)
+    return json.dumps(fc, separators=(",", ":"), allow_nan=False).encode()
+
+
+def stored_picture(stored: StoredMap, *, scale: int | None, show_labels: bool) -> bytes:
+    """The map's PNG with its regions coloured and named."""
+    return png.picture(stored.segmentation, stored.names, scale=scale, show_labels=show_labels)
+
+
+def plain_picture(grid: OccupancyGrid, *, scale: int) -> bytes:
+    """The PNG of the plain occupancy grid (no regions), ``scale`` image pixels per cell."""
+    blank = np.zeros(grid.cells.shape, np.int32)
+    return bytes(polygons.render_png(blank, grid, scale=scale, show_passages=False, show_labels=False))
+
+
+def stored_export(stored: StoredMap, format_name: str, options: dict[str, Any]) -> bytes:
+    """The map's regions, with their names, in an output format."""
+    return get_format(format_name).export(stored.segmentation, stored.names, options)
+
+
+@dataclass(frozen=True, eq=False)
+class EditJob:
+    """A structural edit of a stored segmentation: what to do, and how to report it.
+
+    ``kind`` is ``merge`` (``region_ids``), ``split`` (``region_ids[0]``, at its weakest
+    links or at ``threshold``, parts of at least ``min_region_m2``), ``recut`` (the whole
+    tree at ``threshold``) or ``resegment`` (``grid_job``). ``regions`` are the stored
+    regions of ``old`` with their names; ``dry_run_meta`` (dry runs only) the metadata
+    of the answered GeoJSON, shaped by ``options``.
+    """
+
+    kind: Literal["merge", "split", "recut", "resegment"]
+    old: Segmentation
+    regions: tuple[Region, ...]
+    next_region_id: int
+    region_ids: tuple[int, ...] = ()
+    threshold: float | None = None
+    min_region_m2: float | None = None
+    grid_job: GridJob | None = None
+    dry_run_meta: dict[str, Any] | None = None
+    options: dict[str, Any] | None = None
+
+
+def _edited(job: EditJob) -> Segmentation:
+    old = job.old
+    if job.kind == "merge":
+        return edits.merge_regions(old, list(job.region_ids))
+    if job.kind == "split" and job.threshold is not None:
+        region = job.region_ids[0]
+        new = resegment(old, threshold=job.threshold, region=region)
+        if new.n_regions <= old.n_regions:
+            raise ParameterError(f"threshold {job.threshold} does not split region {region}")
+        return new
+    if job.kind == "split":
+        return edits.split_region(old, job.region_ids[0], min_region_m2=job.min_region_m2)
+    if job.kind == "recut":
+        assert job.threshold is not None
+        return resegment(old, threshold=job.threshold)
+    assert job.grid_job is not None
+    return segment_stored_grid(job.grid_job)
+
+
+def edit(job: EditJob) -> Edit:
+    """The edited segmentation with the names carried over (and, for a dry run, its GeoJSON)."""
+    new = _edited(job)
+    return plan_edit(job.old, job.regions, new, next_region_id=job.next_region_id,
+                     dry_run_meta=job.dry_run_meta, options=job.options)
 
 
 def warm_up() -> bool:

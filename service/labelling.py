@@ -8,19 +8,23 @@ their names, and :func:`apply_edit`, which carries the names onto a new segmenta
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from segmentation import Segmentation
-from segmentation.carryover import Plan, plan_regions
+from segmentation.carryover import Plan, Region, plan_regions
 
-from .caches import SHAPES
 from .formats import RegionNames, geojson
 from .params import parse_output_options
 from .store import CATEGORIES, Labelling, MapInfo, Store
 
-__all__ = ["map_public", "region_names", "labelling_fc", "apply_edit"]
+__all__ = [
+    "map_public", "region_names", "StoredMap", "stored_map", "region_meta", "map_meta", "Edit", "plan_edit",
+    "edit_report", "store_edit",
+]
 
 
 def map_public(info: MapInfo) -> dict[str, Any]:
@@ -52,16 +56,31 @@ def region_names(lab: Labelling) -> dict[int, RegionNames]:
     return {r.region_id: RegionNames(r.name, r.category) for r in lab.regions}
 
 
-def _meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
+def region_meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
+    """``fc`` with the map's ``meta`` (id, version, ...) and the categories in its ``regionmap`` member."""
     return {**fc, "regionmap": {**fc["regionmap"], **meta, "categories": list(CATEGORIES)}}
 
 
-def labelling_fc(lab: Labelling, options: dict[str, Any]) -> dict[str, Any]:
-    """The map's regions with their stored ids, names and categories, as GeoJSON."""
-    key = (*lab.cache_key, *(options[p.name] for p in geojson.PARAMS))
-    fc = SHAPES.get(key, lambda: geojson.feature_collection(lab.segmentation, options))
-    meta = {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
-    return _meta(geojson.with_names(fc, region_names(lab)), meta)
+@dataclass(frozen=True, eq=False)
+class StoredMap:
+    """A stored map's current segmentation as a worker needs it: the segmentation, what people
+    named its regions (by id), the ``regionmap`` metadata of its GeoJSON, and the key of the
+    segmentation row (it never changes: what is derived from it may be cached by it)."""
+
+    segmentation: Segmentation
+    names: dict[int, RegionNames]
+    meta: dict[str, Any]
+    cache_key: tuple[str, int]
+
+
+def stored_map(lab: Labelling) -> StoredMap:
+    """What a worker needs of a stored map to draw or export it."""
+    return StoredMap(lab.segmentation, region_names(lab), map_meta(lab), lab.cache_key)
+
+
+def map_meta(lab: Labelling) -> dict[str, Any]:
+    """The ``regionmap`` metadata of a stored map's GeoJSON: the map and the version it shows."""
+    return {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision}
 
 
 def _report(plan: Plan) -> dict[str, Any]:
@@ -94,50 +113,62 @@ def _report(plan: Plan) -> dict[str, Any]:
     }
 
 
-def apply_edit(
-    store: Store,
-    lab: Labelling,
+@dataclass(frozen=True, eq=False)
+class Edit:
+    """A new segmentation with the store's region ids, and what happened to every name.
+
+    ``regions`` is the dry run's FeatureCollection (with names and the map's ``regionmap``
+    metadata); None when the edit is to be stored.
+    """
+
+    segmentation: Segmentation
+    plan: Plan
+    created: tuple[int, ...]
+    regions: dict[str, Any] | None = None
+
+
+def plan_edit(
+    old: Segmentation,
+    regions: Sequence[Region],
     new: Segmentation,
     *,
-    reason: str,
-    expected: int,
-    dry_run: bool = False,
+    next_region_id: int,
+    dry_run_meta: dict[str, Any] | None = None,
     options: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """Carry the names onto ``new``, store it (unless a dry run), and answer the report (``EditPublic``)."""
-    old_regions = [r.as_region() for r in lab.regions]
+) -> Edit:
+    """Carry the names of ``regions`` (of ``old``) onto ``new``; with ``dry_run_meta``, also its GeoJSON.
+
+    Its cost grows with the map (raster overlaps, polygons): the service runs it in a worker.
+    """
     plan = plan_regions(
-        old_regions,
-        lab.segmentation.label_raster,
-        new.label_raster,
-        n_regions=new.n_regions,
-        next_region_id=lab.map.next_region_id,
+        list(regions), old.label_raster, new.label_raster, n_regions=new.n_regions,
+        next_region_id=next_region_id,
     )
     # the store's ids: never reused, so fresh ones start at the map's next id, not at the largest id
     new = dataclasses.replace(new, region_ids=np.array([r.region_id for r in plan.regions], np.int64))
-    old_ids = {r.region_id for r in old_regions}
-    created = [r.region_id for r in plan.regions if r.region_id not in old_ids]
-    if dry_run:
-        fc = geojson.feature_collection(new, options or parse_output_options([]))
+    old_ids = {r.region_id for r in regions}
+    created = tuple(r.region_id for r in plan.regions if r.region_id not in old_ids)
+    fc = None
+    if dry_run_meta is not None:
+        shapes = geojson.feature_collection(new, options or parse_output_options([]))
         names = {r.region_id: RegionNames(r.name, r.category) for r in plan.regions}
-        meta = {
-            "map_id": lab.map.id,
-            "version": lab.map.version,
-            "revision": lab.map.revision,
-            "dry_run": True,
-        }
-        return {
-            "map": None,
-            "names": _report(plan),
-            "created": created,
-            "regions": _meta(geojson.with_names(fc, names), meta),
-        }
+        fc = region_meta(geojson.with_names(shapes, names), {**dry_run_meta, "dry_run": True})
+    return Edit(new, plan, created, fc)
+
+
+def edit_report(edit: Edit) -> dict[str, Any]:
+    """A dry run's answer (``EditPublic``): nothing stored."""
+    return {"map": None, "names": _report(edit.plan), "created": list(edit.created), "regions": edit.regions}
+
+
+def store_edit(store: Store, lab: Labelling, edit: Edit, *, reason: str, expected: int) -> dict[str, Any]:
+    """Store ``edit`` as the map's new segmentation if the map is still at ``expected``; the answer."""
     info = store.replace_segmentation(
         lab.map.id,
         expected_version=expected,
         reason=reason,
-        segmentation=new,
-        regions=plan.regions,
-        next_region_id=plan.next_region_id,
+        segmentation=edit.segmentation,
+        regions=edit.plan.regions,
+        next_region_id=edit.plan.next_region_id,
     )
-    return {"map": map_public(info), "names": _report(plan), "created": created}
+    return {"map": map_public(info), "names": _report(edit.plan), "created": list(edit.created)}

@@ -7,6 +7,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
+from .settings import MAX_MERGE_REGIONS
 from .store import CATEGORIES, Category
 
 __all__ = [
@@ -110,7 +111,7 @@ class ResegmentRequest(_Request):
 
 class MergeRequest(_Request):
     regions: list[Annotated[int, Field(ge=1, le=_ID_MAX)]] = Field(
-        min_length=2, max_length=10_000, description="two or more region ids; they need not touch"
+        min_length=2, max_length=MAX_MERGE_REGIONS, description="two or more region ids; they need not touch"
     )
 
 

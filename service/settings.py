@@ -15,9 +15,10 @@ from typing import Any
 
 from .logs import LOG_FORMATS
 
-__all__ = ["PREFIX", "Settings", "SettingsError"]
+__all__ = ["PREFIX", "MAX_MERGE_REGIONS", "Settings", "SettingsError"]
 
 PREFIX = "REGIONMAP_"
+MAX_MERGE_REGIONS = 10_000  # ids in one merge request (the JSON body limit is sized for it)
 
 
 class SettingsError(ValueError):
@@ -43,6 +44,23 @@ class Settings:
         Longest a request may wait for and use a worker; then 503 and the worker is killed.
     body_timeout_s : float
         Longest the request body may take to arrive; then 408 (a trickling client).
+    max_picture_pixels : int
+        Largest picture ``image.png`` draws (width * height * scale^2 image pixels); a
+        larger ``scale`` gets 422 naming the largest that fits. The default draws every
+        map of ``max_pixels`` at scale 1.
+    max_json_body_bytes : int
+        Largest JSON body of the edit routes (PATCH, merge, split, segmentation), 413
+        beyond; the default holds a merge of the most ids a merge takes (10,000 ids of
+        19 digits each, ", " apart: 210,000 bytes) with room for the rest.
+    max_queued : int
+        Requests that may wait for a busy worker; one more gets 503 with Retry-After
+        at once (its body is not kept in memory while it waits).
+    max_connections : int
+        Open connections (and requests in flight) beyond which new ones get 503
+        (uvicorn's ``limit_concurrency``).
+    header_timeout_s : float
+        Longest an idle connection stays open waiting for a request's headers
+        (uvicorn's ``timeout_keep_alive``; h11 has no separate header timeout).
     workers : int
         Worker processes for segmentation (each handles one map at a time).
     worker_memory_mb : int
@@ -64,6 +82,11 @@ class Settings:
     max_body_bytes: int = 64 * 1024 * 1024
     max_pixels: int = 40_000_000
     max_leaves: int = 2_000_000
+    max_picture_pixels: int = 40_000_000
+    max_json_body_bytes: int = 256 * 1024
+    max_queued: int = 16
+    max_connections: int = 256
+    header_timeout_s: float = 5.0
     request_timeout_s: float = 60.0
     body_timeout_s: float = 120.0
     workers: int = 2
@@ -78,6 +101,11 @@ class Settings:
         _check_int("max_pixels", self.max_pixels, 1, 2**40)
         _check_int("max_leaves", self.max_leaves, 1, 2**40)
         _check_int("workers", self.workers, 1, 256)
+        _check_int("max_picture_pixels", self.max_picture_pixels, 1, 2**40)
+        _check_int("max_json_body_bytes", self.max_json_body_bytes, 1024, 2**40)
+        _check_int("max_queued", self.max_queued, 0, 2**20)
+        _check_int("max_connections", self.max_connections, 8, 2**20)
+        _check_seconds("header_timeout_s", self.header_timeout_s)
         if self.worker_memory_mb != 0:
             _check_int("worker_memory_mb", self.worker_memory_mb, 1024, 2**30)
         _check_seconds("request_timeout_s", self.request_timeout_s)
@@ -119,6 +147,12 @@ class Settings:
             "max_body_bytes": self.max_body_bytes,
             "max_pixels": self.max_pixels,
             "max_leaves": self.max_leaves,
+            "max_picture_pixels": self.max_picture_pixels,
+            "max_json_body_bytes": self.max_json_body_bytes,
+            "max_merge_regions": MAX_MERGE_REGIONS,
+            "max_queued": self.max_queued,
+            "max_connections": self.max_connections,
+            "header_timeout_s": self.header_timeout_s,
             "request_timeout_s": self.request_timeout_s,
             "body_timeout_s": self.body_timeout_s,
             "workers": self.workers,

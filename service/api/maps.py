@@ -7,7 +7,9 @@ the map's ``version``, sent as ``ETag: "<version>"``; ``DELETE`` honours ``If-Ma
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
+from functools import partial
 from typing import Annotated, Any
 from urllib.parse import urlencode
 
@@ -19,12 +21,13 @@ from fastapi.responses import JSONResponse
 import polygons
 from segmentation import ParameterError
 
+from .. import jobs
 from ..caches import PLAIN_PICTURES
-from ..errors import responses
+from ..errors import PictureTooLargeError, responses
 from ..formats import FORMATS, get_format, png
 from ..inputs import media_type, read_job
 from ..jobs import run_segmentation
-from ..labelling import map_public, region_names
+from ..labelling import map_public, stored_map
 from ..maps_schemas import CategoriesPublic, MapListPublic, MapPublic
 from ..params import parse_output_options
 from ..preconditions import etag, if_match
@@ -125,34 +128,51 @@ def get_map(map_id: MapId, store: StoreDep, response: Response) -> dict[str, Any
     return map_public(info)
 
 
+def _check_picture(width: int, height: int, factor: int, limit: int) -> None:
+    """Refuse, before drawing, a picture of more than ``limit`` pixels (REGIONMAP_MAX_PICTURE_PIXELS)."""
+    if width * height * factor * factor > limit:
+        largest = math.isqrt(limit // max(width * height, 1))
+        fits = f"the largest scale that fits is {largest}" if largest >= 1 else "no scale fits"
+        raise PictureTooLargeError(
+            f"scale {factor} would draw {width} x {height} cells as {width * factor} x {height * factor} = "
+            f"{width * height * factor * factor} pixels, more than this server's limit of {limit} "
+            f"(REGIONMAP_MAX_PICTURE_PIXELS); {fits}"
+        )
+
+
 @router.get(
     "/maps/{map_id:int}/image.png",
     summary="The map picture",
     response_class=Response,
-    responses={200: {"content": {"image/png": {}}}, **responses(404, 422)},
+    responses={200: {"content": {"image/png": {}}}, **responses(404, 422, 503)},
 )
-def get_image(
+async def get_image(
     map_id: MapId,
+    request: Request,
+    state: StateDep,
+    pool: PoolDep,
     store: StoreDep,
     regions: bool = True,
     labels: bool = True,
     scale: Annotated[int | None, Query(ge=1, le=64)] = None,
 ) -> Response:
     """The map with its regions coloured and named (``regions=false``: the plain occupancy grid, one
-    image pixel per cell unless ``scale`` is given, which the page draws its polygons over)."""
-    lab = store.labelling(map_id)
-    seg = lab.segmentation
+    image pixel per cell unless ``scale`` is given, which the page draws its polygons over). The
+    picture is drawn in a worker; one of more than ``max_picture_pixels`` (GET /v1/methods) is refused."""
+    lab = await run_in_threadpool(store.labelling, map_id)
+    auto = polygons.picture_scale(lab.segmentation.grid, scale if regions else (scale or 1))
+    _check_picture(lab.map.width, lab.map.height, auto, state.settings.max_picture_pixels)
+    timeout = state.settings.request_timeout_s
     if regions:
-        picture = png.picture(seg, region_names(lab), scale=scale, show_labels=labels)
+        draw = partial(jobs.stored_picture, scale=scale, show_labels=labels)
+        picture = await pool.run(draw, stored_map(lab), timeout_s=timeout, gone=request.is_disconnected)
         return Response(picture, media_type="image/png", headers=etag(lab.map.version))
-    plain = PLAIN_PICTURES.get(
-        (lab.store_key, map_id, scale),
-        lambda: bytes(
-            polygons.render_png(
-                seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
-            )
-        ),
-    )
+    key = (lab.store_key, map_id, auto)
+    plain = PLAIN_PICTURES.peek(key)
+    if plain is None:
+        plain = await pool.run(partial(jobs.plain_picture, scale=auto), lab.segmentation.grid,
+                               timeout_s=timeout, gone=request.is_disconnected)
+        PLAIN_PICTURES.put(key, plain)
     # the grid of a map never changes and map ids are never reused
     return Response(
         plain, media_type="image/png", headers={"Cache-Control": "public, max-age=86400, immutable"}
@@ -163,16 +183,22 @@ def get_image(
     "/maps/{map_id:int}/export/{format_name}",
     summary="The map's regions in an output format, with their names",
     response_class=Response,
-    responses={200: {"content": {f.media_type: {} for f in FORMATS.values()}}, **responses(404, 422)},
+    responses={200: {"content": {f.media_type: {} for f in FORMATS.values()}}, **responses(404, 422, 503)},
 )
-def export_map(map_id: MapId, format_name: FormatName, request: Request, store: StoreDep) -> Response:
+async def export_map(
+    map_id: MapId, format_name: FormatName, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> Response:
     """The stored regions, keyed by their ids and with their names and categories, in any format of
     ``GET /v1/methods`` (``formats``); the query takes the output parameters. The ETag is the map's
     version."""
     fmt = get_format(format_name)
     options = parse_output_options(request.query_params.multi_items())
-    lab = store.labelling(map_id)
-    body = fmt.export(lab.segmentation, region_names(lab), options)
+    lab = await run_in_threadpool(store.labelling, map_id)
+    if fmt.name == png.FORMAT.name:
+        _check_picture(lab.map.width, lab.map.height, polygons.picture_scale(lab.segmentation.grid, None),
+                       state.settings.max_picture_pixels)
+    body = await pool.run(jobs.stored_export, stored_map(lab), fmt.name, options,
+                          timeout_s=state.settings.request_timeout_s, gone=request.is_disconnected)
     return Response(body, media_type=fmt.media_type, headers=etag(lab.map.version))
 
 

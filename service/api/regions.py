@@ -27,17 +27,17 @@ compute.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import APIRouter, Request, Response
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import JSONResponse
 
-from segmentation import ParameterError, edits, get_method, resegment
+from segmentation import get_method
 
+from .. import jobs
 from ..errors import responses
-from ..jobs import GridJob, segment_stored_grid
-from ..labelling import apply_edit, labelling_fc
+from ..jobs import GridJob
+from ..labelling import edit_report, map_meta, store_edit, stored_map
 from ..maps_schemas import (
     EditPublic,
     MergeRequest,
@@ -47,37 +47,62 @@ from ..maps_schemas import (
     SplitRequest,
 )
 from ..params import parse_output_options
+from ..pool import WorkerPool
 from ..preconditions import etag, if_match
-from ..store import Labelling
-from .deps import NEEDS_TOKEN, MapId, PoolDep, RegionId, StateDep, StoreDep
+from ..store import Labelling, Store
+from .deps import NEEDS_TOKEN, AppState, MapId, PoolDep, RegionId, StateDep, StoreDep
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["maps"])
-_WRITE_ERRORS = responses(401, 403, 404, 412, 422)
+EditKind = Literal["merge", "split", "recut", "resegment"]
+_WRITE_ERRORS = responses(401, 403, 404, 412, 413, 422, 503)
 
 
-def _stored(lab: Labelling, region_id: int) -> int:
-    """``region_id``, if the map's current segmentation has that region (404 otherwise)."""
-    return lab.region(region_id).region_id
+def _stored(lab: Labelling, region_ids: list[int]) -> tuple[int, ...]:
+    """``region_ids``, if the map's current segmentation has each of them (404 otherwise)."""
+    known = {r.region_id for r in lab.regions}
+    for region_id in region_ids:
+        if region_id not in known:
+            lab.region(region_id)  # raises, naming the map's regions
+    return tuple(region_ids)
 
 
 @router.get(
     "/maps/{map_id:int}/regions",
     summary="The regions with their names (GeoJSON)",
-    response_class=JSONResponse,
-    responses={200: {"content": {"application/geo+json": {}}}, **responses(404, 422)},
+    response_class=Response,
+    responses={200: {"content": {"application/geo+json": {}}}, **responses(404, 422, 503)},
 )
-def get_regions(map_id: MapId, request: Request, store: StoreDep) -> JSONResponse:
+async def get_regions(
+    map_id: MapId, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> Response:
     """The FeatureCollection of ``POST /v1/segment``, keyed by the map's stored region ids, with
     ``name`` and ``category`` in each region's properties. Query: ``frame`` (map | pixel),
     ``simplify_m``, ``convex_parts``. The ETag is the map's version (send it back as If-Match when
     naming)."""
     options = parse_output_options(request.query_params.multi_items())
-    lab = store.labelling(map_id)
-    return JSONResponse(
-        labelling_fc(lab, options), media_type="application/geo+json", headers=etag(lab.map.version)
-    )
+    lab = await run_in_threadpool(store.labelling, map_id)
+    body = await pool.run(jobs.stored_regions, stored_map(lab), options,
+                          timeout_s=state.settings.request_timeout_s, gone=request.is_disconnected)
+    return Response(body, media_type="application/geo+json", headers=etag(lab.map.version))
+
+
+async def _edit(state: AppState, pool: WorkerPool, store: Store, lab: Labelling, job: jobs.EditJob,
+                expected: int, request: Request) -> dict[str, Any]:
+    """Run ``job`` in a worker; a dry run's report, or the stored edit's."""
+    edit = await pool.run(jobs.edit, job, timeout_s=state.settings.request_timeout_s,
+                          gone=request.is_disconnected)
+    state.metrics.observe_stages(edit.segmentation.timings)
+    if job.dry_run_meta is not None:
+        return edit_report(edit)
+    reason = "resegment" if job.kind == "recut" else job.kind
+    return await run_in_threadpool(store_edit, store, lab, edit, reason=reason, expected=expected)
+
+
+def _edit_job(lab: Labelling, kind: EditKind, **kw: Any) -> jobs.EditJob:
+    return jobs.EditJob(kind, lab.segmentation, tuple(r.as_region() for r in lab.regions),
+                        lab.map.next_region_id, **kw)
 
 
 @router.patch(
@@ -136,20 +161,15 @@ async def resegment_map(
     same_method = spec.name == get_method(old.method).name  # a stored map may carry a method's alias
     keep = {k: v for k, v in old.params.items() if k in {p.name for p in spec.params}} if same_method else {}
     params = spec.resolve({**keep, **body.params})
-    if (
-        same_method
-        and old.tree is not None
-        and {k for k in params if params[k] != keep.get(k)} <= {"threshold"}
-    ):
-        new = await run_in_threadpool(resegment, old, threshold=params["threshold"])
+    recut = (same_method and old.tree is not None
+             and {k for k in params if params[k] != keep.get(k)} <= {"threshold"})
+    meta = map_meta(lab) if body.dry_run else None
+    if recut:
+        job = _edit_job(lab, "recut", threshold=params["threshold"], dry_run_meta=meta, options=options)
     else:
-        job = GridJob(old.grid, spec.name, params, state.settings.max_leaves)
-        new = await pool.run(segment_stored_grid, job, timeout_s=state.settings.request_timeout_s)
-        state.metrics.observe_stages(new.timings)
-    return await run_in_threadpool(
-        apply_edit, store, lab, new, reason="resegment", expected=expected, dry_run=body.dry_run,
-        options=options,
-    )
+        grid_job = GridJob(old.grid, spec.name, params, state.settings.max_leaves)
+        job = _edit_job(lab, "resegment", grid_job=grid_job, dry_run_meta=meta, options=options)
+    return await _edit(state, pool, store, lab, job, expected, request)
 
 
 @router.post(
@@ -160,12 +180,15 @@ async def resegment_map(
     dependencies=NEEDS_TOKEN,
     responses=_WRITE_ERRORS,
 )
-def merge(map_id: MapId, body: MergeRequest, request: Request, store: StoreDep) -> dict[str, Any]:
-    """Join two or more regions into one; of their names, the one of the largest region stays."""
-    lab = store.labelling(map_id)
+async def merge(
+    map_id: MapId, body: MergeRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> dict[str, Any]:
+    """Join two or more regions into one (at most ``max_merge_regions`` ids, GET /v1/methods); of their
+    names, the one of the largest region stays."""
+    lab = await run_in_threadpool(store.labelling, map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
-    new = edits.merge_regions(lab.segmentation, [_stored(lab, r) for r in body.regions])
-    return apply_edit(store, lab, new, reason="merge", expected=expected)
+    ids = _stored(lab, body.regions)
+    return await _edit(state, pool, store, lab, _edit_job(lab, "merge", region_ids=ids), expected, request)
 
 
 @router.post(
@@ -176,16 +199,13 @@ def merge(map_id: MapId, body: MergeRequest, request: Request, store: StoreDep) 
     dependencies=NEEDS_TOKEN,
     responses=_WRITE_ERRORS,
 )
-def split(map_id: MapId, body: SplitRequest, request: Request, store: StoreDep) -> dict[str, Any]:
+async def split(
+    map_id: MapId, body: SplitRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> dict[str, Any]:
     """Split one region along the tree it was cut from: in two at its weakest link, or at a given
     ``threshold``. Its name goes to the larger part."""
-    lab = store.labelling(map_id)
+    lab = await run_in_threadpool(store.labelling, map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
-    region = _stored(lab, body.region)
-    if body.threshold is not None:
-        new = resegment(lab.segmentation, threshold=body.threshold, region=region)
-        if new.n_regions <= lab.segmentation.n_regions:
-            raise ParameterError(f"threshold {body.threshold} does not split region {region}")
-    else:
-        new = edits.split_region(lab.segmentation, region, min_region_m2=body.min_region_m2)
-    return apply_edit(store, lab, new, reason="split", expected=expected)
+    job = _edit_job(lab, "split", region_ids=_stored(lab, [body.region]), threshold=body.threshold,
+                    min_region_m2=body.min_region_m2)
+    return await _edit(state, pool, store, lab, job, expected, request)
