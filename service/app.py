@@ -10,7 +10,7 @@ from fastapi import FastAPI
 from .api import install_routes
 from .api.deps import AppState, LazyStore
 from .errors import install_error_handlers
-from .middleware import BodyLimitMiddleware
+from .middleware import BodyLimitMiddleware, RouteGuardMiddleware
 from .observe import ObserveMiddleware
 from .pool import WorkerPool
 from .settings import Settings
@@ -45,7 +45,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        pool = state.pool = WorkerPool(settings.workers, memory_mb=settings.worker_memory_mb)
+        pool = state.pool = WorkerPool(settings.workers, memory_mb=settings.worker_memory_mb,
+                                       max_queued=settings.max_queued)
         try:
             yield
         finally:
@@ -58,6 +59,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   docs_url="/docs", redoc_url=None)
     app.state.regionmap = state
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes,
+                       timeout_s=settings.body_timeout_s)
+    # outside the body limit: a request without the token gets 401 whatever its Content-Length
+    app.add_middleware(RouteGuardMiddleware, json_max_bytes=settings.max_json_body_bytes,
                        timeout_s=settings.body_timeout_s)
     # added last, so it is the outermost: it sees (and counts) the body limit's early answers too
     app.add_middleware(ObserveMiddleware, metrics=state.metrics, access_log=settings.log_format == "json")

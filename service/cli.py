@@ -233,6 +233,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from .app import create_app
+    from .connections import guarded_h11, limit_accept_errors
     from .logs import log_config
 
     try:
@@ -257,8 +258,12 @@ def cmd_serve(args: argparse.Namespace) -> int:
     config = log_config(settings.log_format, args.log_level)
     if config is not None:  # JSON lines: our access log replaces uvicorn's
         logging = {"log_config": config, "access_log": False}
+    limit_accept_errors()
+    # limit_concurrency answers 503 to requests beyond it; the protocol closes half-open connections
+    http = guarded_h11(header_timeout_s=settings.header_timeout_s, max_connections=settings.max_connections)
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level,
-                **logging)
+                http=http, timeout_keep_alive=max(1, round(settings.header_timeout_s)),
+                limit_concurrency=settings.max_connections + 1, backlog=settings.max_connections, **logging)
     return 0
 
 

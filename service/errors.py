@@ -153,8 +153,17 @@ def _bad_body(exc: BaseException) -> bool:
             and exc.detail == _FASTAPI_BAD_BODY)
 
 
+def _unwrapped(exc: BaseException) -> BaseException:
+    """FastAPI answers any error while it reads a JSON body with its 400; a body limit's error
+    (:class:`BodyTooLargeError`, :class:`BodyTimeoutError`) is its cause and answers for itself."""
+    if _bad_body(exc) and isinstance(exc.__cause__, BodyTooLargeError | BodyTimeoutError | ClientDisconnect):
+        return exc.__cause__
+    return exc
+
+
 def error_status(exc: BaseException) -> tuple[int, str]:
     """``(status, type)`` of an exception by :data:`ERRORS`; ``(500, "internal_error")`` if none matches."""
+    exc = _unwrapped(exc)
     for cls, status, kind, _ in ERRORS:
         if isinstance(exc, cls):
             return status, kind
@@ -202,6 +211,7 @@ def _detail(exc: BaseException) -> str:
 
 def error_response(exc: BaseException) -> JSONResponse:
     """The JSON answer for ``exc``: status and type from :data:`ERRORS`, detail from its message."""
+    exc = _unwrapped(exc)
     status, kind = error_status(exc)
     headers: dict[str, str] = {}
     if status == 503:

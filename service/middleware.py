@@ -1,15 +1,18 @@
-"""A pure ASGI middleware that bounds the request body, before and while it streams in."""
+"""Pure ASGI middlewares: the token and the body limits of a route, before and while its body streams in."""
 
 from __future__ import annotations
 
 import asyncio
-from typing import Any
+from typing import Any, cast
 
+from starlette.datastructures import Headers
+from starlette.routing import BaseRoute, Match
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from .errors import BodyTimeoutError, BodyTooLargeError, error_response
+from .api.deps import check_token, require_token
+from .errors import BodyTimeoutError, BodyTooLargeError, ServiceError, error_response
 
-__all__ = ["BodyLimitMiddleware"]
+__all__ = ["BodyLimitMiddleware", "RouteGuardMiddleware"]
 
 
 class BodyLimitMiddleware:
@@ -27,15 +30,17 @@ class BodyLimitMiddleware:
     is passed through untouched (it then only reports a disconnect).
     """
 
-    def __init__(self, app: ASGIApp, *, max_bytes: int, timeout_s: float | None = None) -> None:
+    def __init__(self, app: ASGIApp, *, max_bytes: int, timeout_s: float | None = None,
+                 setting: str = "REGIONMAP_MAX_BODY_BYTES", what: str = "request body") -> None:
         self.app = app
         self.max_bytes = max_bytes
         self.timeout_s = timeout_s
+        self.setting = setting
+        self.what = what
 
     def _too_large(self, size: str) -> BodyTooLargeError:
         return BodyTooLargeError(
-            f"request body of {size} bytes exceeds the maximum of {self.max_bytes} bytes "
-            "(REGIONMAP_MAX_BODY_BYTES)"
+            f"{self.what} of {size} bytes exceeds the maximum of {self.max_bytes} bytes ({self.setting})"
         )
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
@@ -95,3 +100,54 @@ def _content_length(scope: Scope) -> int | None:
             except ValueError:
                 return None
     return None
+
+
+class RouteGuardMiddleware:
+    """Per route, before any of the body is read: the API token, and the JSON body limit.
+
+    The route is found as the router will find it. A route that depends on
+    :func:`service.api.deps.require_token` is refused at once without the token (401)
+    or with a wrong one (403), however large its body: nothing is read or parsed
+    first. A route whose body is a JSON model (PATCH, merge, split, segmentation)
+    gets the lower limit ``json_max_bytes`` (413), by ``Content-Length`` and while it
+    streams; the general limit and the body time limit (408) stay with
+    :class:`BodyLimitMiddleware` inside.
+    """
+
+    def __init__(self, app: ASGIApp, *, json_max_bytes: int, timeout_s: float | None = None) -> None:
+        self.app = app
+        self.json_limit = BodyLimitMiddleware(app, max_bytes=json_max_bytes, timeout_s=timeout_s,
+                                              setting="REGIONMAP_MAX_JSON_BODY_BYTES", what="JSON body")
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        route = _route(scope)
+        if route is not None:
+            try:
+                _authorize(route, scope)
+            except ServiceError as err:
+                await error_response(err)(scope, receive, send)
+                return
+            if getattr(route, "body_field", None) is not None:
+                await self.json_limit(scope, receive, send)
+                return
+        await self.app(scope, receive, send)
+
+
+def _route(scope: Scope) -> BaseRoute | None:
+    """The route of the app (``scope["app"]``) that fully matches the request, if one does."""
+    app = scope.get("app")
+    for route in getattr(app, "routes", ()):
+        match, _ = route.matches(scope)
+        if match == Match.FULL:
+            return cast(BaseRoute, route)
+    return None
+
+
+def _authorize(route: BaseRoute, scope: Scope) -> None:
+    """Raise the 401/403 of ``require_token`` if ``route`` needs the token and the request lacks it."""
+    if any(getattr(d, "dependency", None) is require_token for d in getattr(route, "dependencies", ())):
+        state = scope["app"].state.regionmap
+        check_token(Headers(scope=scope).get("authorization", ""), state.settings.api_token)

@@ -35,7 +35,7 @@ from typing import Any, TypeVar
 
 from starlette.requests import ClientDisconnect
 
-from .errors import ComputeMemoryError, ComputeTimeoutError, WorkerCrashedError
+from .errors import ComputeMemoryError, ComputeTimeoutError, QueueFullError, WorkerCrashedError
 from .jobs import warm_up
 
 __all__ = ["WorkerPool"]
@@ -105,7 +105,8 @@ class WorkerPool:
     Create it inside the running event loop (the app's lifespan) and :meth:`close` it there.
     """
 
-    def __init__(self, size: int, *, start_method: str = "spawn", memory_mb: int = 0) -> None:
+    def __init__(self, size: int, *, start_method: str = "spawn", memory_mb: int = 0,
+                 max_queued: int | None = None) -> None:
         if size < 1:
             raise ValueError(f"a worker pool needs at least one worker, got {size}")
         self.size = size
@@ -117,6 +118,7 @@ class WorkerPool:
             self._free.put_nowait(slot)
         self._busy: set[int] = set()
         self._waiting = 0
+        self.max_queued = max_queued  # None: no bound
         self.replaced = 0  # workers killed and replaced (timed out, died, or their client left)
         self._closed = False
 
@@ -134,6 +136,18 @@ class WorkerPool:
     def waiting(self) -> int:
         """Requests waiting for a free worker now."""
         return self._waiting
+
+    def admit(self) -> None:
+        """Raise :class:`QueueFullError` (503) if a job now would wait behind ``max_queued`` others.
+
+        :meth:`run` checks it first; an upload route checks it before it reads the body, so
+        that no more than ``max_queued`` bodies wait in memory for a worker.
+        """
+        if self._free.empty() and self.max_queued is not None and self._waiting >= self.max_queued:
+            raise QueueFullError(
+                f"all {self.size} workers are busy and {self._waiting} requests already wait for one "
+                f"(REGIONMAP_MAX_QUEUED = {self.max_queued}); retry in a few seconds"
+            )
 
     async def run(
         self, fn: Callable[..., T], *args: Any, timeout_s: float,
@@ -155,7 +169,10 @@ class WorkerPool:
             The worker process died (it is replaced).
         ClientDisconnect
             ``gone()`` said the client left.
+        QueueFullError
+            Every worker is busy and ``max_queued`` requests already wait (nothing started).
         """
+        self.admit()
         loop = asyncio.get_running_loop()
         deadline = loop.time() + timeout_s
         self._waiting += 1

@@ -28,6 +28,7 @@ _ERRORS = responses(400, 401, 403, 408, 413, 415, 422, 503)
 
 def _export_route(fmt: OutputFormat) -> Callable[..., Awaitable[Response]]:
     async def export_map(request: Request, state: StateDep, pool: PoolDep) -> Response:
+        pool.admit()  # before the body is read: no more than max_queued bodies wait for a worker
         job = dataclasses.replace(await read_job(request, state.settings), format=fmt.name)
         answer = await pool.run(jobs.export, job, timeout_s=state.settings.request_timeout_s,
                                 gone=request.is_disconnected)

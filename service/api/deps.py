@@ -23,6 +23,8 @@ __all__ = [
     "PoolDep",
     "StoreDep",
     "NEEDS_TOKEN",
+    "check_token",
+    "require_token",
     "MAX_ID",
     "MapId",
     "RegionId",
@@ -81,16 +83,24 @@ def get_store(state: StateDep) -> Store:
     return state.store.get()
 
 
-def require_token(request: Request, state: StateDep) -> None:
-    """With REGIONMAP_API_TOKEN set: 401 without ``Authorization: Bearer <token>``, 403 with a wrong one."""
-    token = state.settings.api_token
+def check_token(authorization: str, token: str | None) -> None:
+    """With a ``token``: UnauthorizedError (401) unless ``authorization`` is ``Bearer <token>``,
+    ForbiddenError (403) for a wrong token."""
     if token is None:
         return
-    scheme, _, given = request.headers.get("authorization", "").partition(" ")
+    scheme, _, given = authorization.partition(" ")
     if scheme.lower() != "bearer" or not given.strip():
         raise UnauthorizedError("this request needs the API token: send 'Authorization: Bearer <token>'")
     if not hmac.compare_digest(given.strip().encode(), token.encode()):
         raise ForbiddenError("the API token is wrong")
+
+
+def require_token(request: Request, state: StateDep) -> None:
+    """With REGIONMAP_API_TOKEN set: 401 without ``Authorization: Bearer <token>``, 403 with a wrong one.
+
+    :class:`service.middleware.RouteGuardMiddleware` applies it before the body is read.
+    """
+    check_token(request.headers.get("authorization", ""), state.settings.api_token)
 
 
 PoolDep = Annotated[WorkerPool, Depends(get_pool)]

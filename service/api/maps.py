@@ -90,6 +90,7 @@ async def create_map(request: Request, state: StateDep, pool: PoolDep, store: St
     rest, fields = _without_query(request, _MAP_QUERY)
     name = _text_field(fields.get("name"), "name", required=True)
     robot_id = _text_field(fields.get("robot_id"), "robot_id", required=False)
+    pool.admit()  # before the body is read: no more than max_queued bodies wait for a worker
     job = await read_job(rest, state.settings)
     seg = await pool.run(run_segmentation, job, timeout_s=state.settings.request_timeout_s)
     state.metrics.observe_stages(seg.timings)
