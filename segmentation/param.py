@@ -59,7 +59,12 @@ class Param:
         elif self.kind is float:
             if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
                 raise ParameterError(f"{self.name} must be a number, got {value!r}")
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:  # an integer of hundreds of digits
+                raise ParameterError(
+                    f"{self.name} must be a finite number, got an integer of {len(str(abs(value)))} digits"
+                ) from None
             if not math.isfinite(value):
                 raise ParameterError(f"{self.name} must be finite, got {value!r}")
         if self.minimum is not None and value < self.minimum:

@@ -7,7 +7,7 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
 
-from .api import install_routes
+from .api import api_routes, install_routes
 from .api.deps import AppState, LazyStore
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware, RouteGuardMiddleware
@@ -61,7 +61,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes,
                        timeout_s=settings.body_timeout_s)
     # outside the body limit: a request without the token gets 401 whatever its Content-Length
-    app.add_middleware(RouteGuardMiddleware, json_max_bytes=settings.max_json_body_bytes,
+    app.add_middleware(RouteGuardMiddleware, routes=api_routes(), json_max_bytes=settings.max_json_body_bytes,
                        timeout_s=settings.body_timeout_s)
     # added last, so it is the outermost: it sees (and counts) the body limit's early answers too
     app.add_middleware(ObserveMiddleware, metrics=state.metrics, access_log=settings.log_format == "json")

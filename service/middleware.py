@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import asyncio
-from typing import Any, cast
+from collections.abc import Sequence
+from typing import Any
 
 from starlette.datastructures import Headers
 from starlette.routing import BaseRoute, Match
@@ -105,7 +106,8 @@ def _content_length(scope: Scope) -> int | None:
 class RouteGuardMiddleware:
     """Per route, before any of the body is read: the API token, and the JSON body limit.
 
-    The route is found as the router will find it. A route that depends on
+    ``routes`` are the app's API routes with their full paths (:func:`service.api.api_routes`);
+    the first that matches the request is its route, as the router finds it. A route that depends on
     :func:`service.api.deps.require_token` is refused at once without the token (401)
     or with a wrong one (403), however large its body: nothing is read or parsed
     first. A route whose body is a JSON model (PATCH, merge, split, segmentation)
@@ -114,8 +116,10 @@ class RouteGuardMiddleware:
     :class:`BodyLimitMiddleware` inside.
     """
 
-    def __init__(self, app: ASGIApp, *, json_max_bytes: int, timeout_s: float | None = None) -> None:
+    def __init__(self, app: ASGIApp, *, routes: Sequence[BaseRoute], json_max_bytes: int,
+                 timeout_s: float | None = None) -> None:
         self.app = app
+        self.routes = tuple(routes)
         self.json_limit = BodyLimitMiddleware(app, max_bytes=json_max_bytes, timeout_s=timeout_s,
                                               setting="REGIONMAP_MAX_JSON_BODY_BYTES", what="JSON body")
 
@@ -123,7 +127,7 @@ class RouteGuardMiddleware:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        route = _route(scope)
+        route = _route(self.routes, scope)
         if route is not None:
             try:
                 _authorize(route, scope)
@@ -136,13 +140,12 @@ class RouteGuardMiddleware:
         await self.app(scope, receive, send)
 
 
-def _route(scope: Scope) -> BaseRoute | None:
-    """The route of the app (``scope["app"]``) that fully matches the request, if one does."""
-    app = scope.get("app")
-    for route in getattr(app, "routes", ()):
+def _route(routes: Sequence[BaseRoute], scope: Scope) -> BaseRoute | None:
+    """The first of ``routes`` that fully matches the request (as the router picks it), if one does."""
+    for route in routes:
         match, _ = route.matches(scope)
         if match == Match.FULL:
-            return cast(BaseRoute, route)
+            return route
     return None
 
 

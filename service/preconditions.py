@@ -10,6 +10,11 @@ from .store import MapInfo, VersionMismatchError
 __all__ = ["etag", "if_match"]
 
 
+def _is_version(tag: str) -> bool:
+    """ASCII digits only (``"\xb9".isdigit()`` is true, yet ``int("\xb9")`` fails), at most 20 of them."""
+    return 0 < len(tag) <= 20 and tag.isascii() and tag.isdigit()
+
+
 def etag(version: int) -> dict[str, str]:
     """The ``ETag`` header of a map at ``version``."""
     return {"ETag": f'"{version}"'}
@@ -42,8 +47,8 @@ def if_match(request: Request, info: MapInfo, *, required: bool) -> int | None:
         return None
     for v in values:
         tag = v.removeprefix("W/").strip('"')
-        if tag.isdigit() and int(tag) == current:
+        if _is_version(tag) and int(tag) == current:
             return current
     first = values[0].removeprefix("W/").strip('"') if values else ""
-    seen = int(first) if first.isdigit() else -1
+    seen = int(first) if _is_version(first) else -1
     raise VersionMismatchError(info.id, seen, current)

@@ -3,15 +3,24 @@
 from __future__ import annotations
 
 from fastapi import FastAPI
+from starlette.routing import BaseRoute
 
 from . import compute, health, maps, regions
 from .page import install_page
 
-__all__ = ["install_routes"]
+__all__ = ["install_routes", "api_routes"]
+
+_MODULES = (compute, maps, regions, health)
 
 
 def install_routes(app: FastAPI) -> None:
     """The /v1 routes, the health probes and the labelling page at ``/``."""
-    for module in (compute, maps, regions, health):
+    for module in _MODULES:
         app.include_router(module.router)
     install_page(app)
+
+
+def api_routes() -> list[BaseRoute]:
+    """Every route of the routers :func:`install_routes` includes, with its full path (what the
+    body and token guard of :mod:`service.middleware` matches a request against)."""
+    return [route for module in _MODULES for route in module.router.routes]

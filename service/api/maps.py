@@ -116,6 +116,8 @@ def list_maps(
     offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
 ) -> dict[str, Any]:
     """Maps by id, optionally only those of one robot/fleet."""
+    if robot_id is not None:
+        robot_id = _text_field(robot_id, "robot_id", required=False)  # no NUL: PostgreSQL text refuses it
     maps = store.list_maps(robot_id=robot_id, limit=limit, offset=offset)
     return {"maps": [map_public(m) for m in maps], "limit": limit, "offset": offset}
 
