@@ -26,7 +26,6 @@ from segmentation import (
     resegment,
     segment,
 )
-from segmentation.carryover import Region
 from segmentation.errors import MapFormatError
 from segmentation.io import grid_from_image, grid_from_occupancy_json
 
@@ -34,6 +33,7 @@ from .caches import SHAPES
 from .formats import DEFAULT_FORMAT, geojson, get_format, png
 from .labelling import Edit, StoredMap, plan_edit, region_meta
 from .params import Options
+from .store import RegionInfo
 
 __all__ = [
     "MapSource",
@@ -172,7 +172,7 @@ class EditJob:
 
     kind: Literal["merge", "split", "recut", "resegment"]
     old: Segmentation
-    regions: tuple[Region, ...]
+    regions: tuple[RegionInfo, ...]
     next_region_id: int
     region_ids: tuple[int, ...] = ()
     threshold: float | None = None
@@ -204,7 +204,8 @@ def _edited(job: EditJob) -> Segmentation:
 def edit(job: EditJob) -> Edit:
     """The edited segmentation with the names carried over (and, for a dry run, its GeoJSON)."""
     new = _edited(job)
-    return plan_edit(job.old, job.regions, new, next_region_id=job.next_region_id,
+    regions = tuple(r.as_region() for r in job.regions)
+    return plan_edit(job.old, regions, new, next_region_id=job.next_region_id,
                      dry_run_meta=job.dry_run_meta, options=job.options)
 
 

@@ -19,7 +19,7 @@ from segmentation.carryover import Plan, Region, plan_regions
 
 from .formats import RegionNames, geojson
 from .params import parse_output_options
-from .store import CATEGORIES, Labelling, MapInfo, Store
+from .store import CATEGORIES, Labelling, MapInfo, RegionInfo, Store
 
 __all__ = [
     "map_public", "region_names", "StoredMap", "stored_map", "region_meta", "map_meta", "Edit", "plan_edit",
@@ -63,19 +63,25 @@ def region_meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
 
 @dataclass(frozen=True, eq=False)
 class StoredMap:
-    """A stored map's current segmentation as a worker needs it: the segmentation, what people
-    named its regions (by id), the ``regionmap`` metadata of its GeoJSON, and the key of the
-    segmentation row (it never changes: what is derived from it may be cached by it)."""
+    """A stored map's current segmentation as a worker needs it: the segmentation, its stored
+    regions with what people named them, the ``regionmap`` metadata of its GeoJSON, and the key
+    of the segmentation row (it never changes: what is derived from it may be cached by it)."""
 
     segmentation: Segmentation
-    names: dict[int, RegionNames]
+    regions: tuple[RegionInfo, ...]
     meta: dict[str, Any]
     cache_key: tuple[str, int]
+
+    @property
+    def names(self) -> dict[int, RegionNames]:
+        """What a person said each region is, by region id (built in the worker: maps may have
+        tens of thousands of regions)."""
+        return {r.region_id: RegionNames(r.name, r.category) for r in self.regions}
 
 
 def stored_map(lab: Labelling) -> StoredMap:
     """What a worker needs of a stored map to draw or export it."""
-    return StoredMap(lab.segmentation, region_names(lab), map_meta(lab), lab.cache_key)
+    return StoredMap(lab.segmentation, lab.regions, map_meta(lab), lab.cache_key)
 
 
 def map_meta(lab: Labelling) -> dict[str, Any]:

@@ -100,6 +100,18 @@ Category = Literal[
 CATEGORIES: tuple[str, ...] = get_args(Category)
 _SQLITE_BUSY_MS = 30_000
 _CACHE_SIZE = 8
+_CACHE_BYTES = 256 * 2**20  # decoded segmentations kept (the most recent one always is)
+
+
+def _nbytes(seg: Segmentation) -> int:
+    """What a decoded segmentation's arrays weigh (grid, raster, leaves, tree)."""
+    tree = seg.tree
+    leaves = seg.leaves
+    arrays: list[NDArray[Any]] = [seg.grid.cells, seg.label_raster, seg.leaf_labels, leaves.row, leaves.col,
+                                  leaves.size]
+    if tree is not None:
+        arrays += [v for f in dataclasses.fields(tree) if isinstance(v := getattr(tree, f.name), np.ndarray)]
+    return sum(int(a.nbytes) for a in arrays)
 
 
 class StoreError(RegionMapError):
@@ -409,6 +421,7 @@ class Store:
             self.engine.dispose()
             raise
         self._cache: OrderedDict[int, Segmentation] = OrderedDict()
+        self._region_cache: OrderedDict[tuple[int, int], tuple[RegionInfo, ...]] = OrderedDict()
         self._lock = threading.Lock()
 
     def close(self) -> None:
@@ -480,14 +493,37 @@ class Store:
         with self._read() as s:
             row = self._map_row(s, map_id)
             seg_row = self._seg_row(s, row)
-            regions = s.scalars(
-                select(_Region).where(_Region.segmentation_id == seg_row.id).order_by(_Region.label)
-            ).all()
+            regions = self._regions(s, seg_row.id, row.version)
             info = _map_info(
                 row, seg_row, sum(1 for r in regions if r.name is not None or r.category is not None)
             )
             seg = self._segmentation(s, row, seg_row, [r.region_id for r in regions])
-            return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id, self.key)
+            return Labelling(info, seg, regions, seg_row.id, self.key)
+
+    def _regions(self, s: Session, seg_id: int, version: int) -> tuple[RegionInfo, ...]:
+        """The regions of a segmentation row as they are at the map's ``version`` (by label).
+
+        Every change of a region bumps the map's version in the same transaction, so
+        ``(segmentation row, version)`` names one state of the rows: it is kept for reuse.
+        """
+        key = (seg_id, version)
+        with self._lock:
+            hit = self._region_cache.get(key)
+            if hit is not None:
+                self._region_cache.move_to_end(key)
+                return hit
+        # plain column tuples, not ORM objects: a map may have tens of thousands of regions
+        rows = s.execute(
+            select(_Region.region_id, _Region.label, _Region.name, _Region.category, _Region.updated_at)
+            .where(_Region.segmentation_id == seg_id)
+            .order_by(_Region.label)
+        ).all()
+        regions = tuple(RegionInfo(rid, label, name, cat, _utc(t)) for rid, label, name, cat, t in rows)
+        with self._lock:
+            self._region_cache[key] = regions
+            while len(self._region_cache) > _CACHE_SIZE:
+                self._region_cache.popitem(last=False)
+        return regions
 
     def _segmentation(
         self, s: Session, row: _Map, seg_row: _Segmentation, region_ids: list[int]
@@ -510,7 +546,9 @@ class Store:
         with self._lock:
             self._cache[seg_id] = seg
             self._cache.move_to_end(seg_id)
-            while len(self._cache) > _CACHE_SIZE:
+            while len(self._cache) > 1 and (
+                len(self._cache) > _CACHE_SIZE or sum(map(_nbytes, self._cache.values())) > _CACHE_BYTES
+            ):
                 self._cache.popitem(last=False)
 
     # ---- writes

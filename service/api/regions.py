@@ -90,19 +90,18 @@ async def get_regions(
 
 async def _edit(state: AppState, pool: WorkerPool, store: Store, lab: Labelling, job: jobs.EditJob,
                 expected: int, request: Request) -> dict[str, Any]:
-    """Run ``job`` in a worker; a dry run's report, or the stored edit's."""
+    """Run ``job`` in a worker; a dry run's report, or the stored edit's (both built off the event loop)."""
     edit = await pool.run(jobs.edit, job, timeout_s=state.settings.request_timeout_s,
                           gone=request.is_disconnected)
     state.metrics.observe_stages(edit.segmentation.timings)
     if job.dry_run_meta is not None:
-        return edit_report(edit)
+        return await run_in_threadpool(edit_report, edit)
     reason = "resegment" if job.kind == "recut" else job.kind
     return await run_in_threadpool(store_edit, store, lab, edit, reason=reason, expected=expected)
 
 
 def _edit_job(lab: Labelling, kind: EditKind, **kw: Any) -> jobs.EditJob:
-    return jobs.EditJob(kind, lab.segmentation, tuple(r.as_region() for r in lab.regions),
-                        lab.map.next_region_id, **kw)
+    return jobs.EditJob(kind, lab.segmentation, lab.regions, lab.map.next_region_id, **kw)
 
 
 @router.patch(
