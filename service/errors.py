@@ -49,6 +49,7 @@ __all__ = [
     "UnauthorizedError",
     "ForbiddenError",
     "PreconditionRequiredError",
+    "CrossOriginError",
     "ERRORS",
     "responses",
     "error_status",
@@ -103,6 +104,10 @@ class ForbiddenError(ServiceError, PermissionError):
     """The request carries an API token, but not the right one."""
 
 
+class CrossOriginError(ServiceError, PermissionError):
+    """A state-changing request sent by a browser from a page of another site (CSRF)."""
+
+
 class PreconditionRequiredError(ServiceError, ValueError):
     """A write that must say which version it is based on (``If-Match``) does not."""
 
@@ -126,6 +131,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (BodyTimeoutError, 408, "body_timeout", "the body did not arrive within the body time limit"),
     (UnauthorizedError, 401, "unauthorized", "the API token is missing (only when the server has one)"),
     (ForbiddenError, 403, "forbidden", "the API token is wrong"),
+    (CrossOriginError, 403, "cross_origin", "a state-changing request from a page of another site"),
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
     (RegionNotStoredError, 404, "region_not_found", "no such region in the map's current segmentation"),

@@ -5,13 +5,14 @@ from __future__ import annotations
 import asyncio
 from collections.abc import Sequence
 from typing import Any
+from urllib.parse import urlsplit
 
 from starlette.datastructures import Headers
 from starlette.routing import BaseRoute, Match
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from .api.deps import check_token, require_token
-from .errors import BodyTimeoutError, BodyTooLargeError, ServiceError, error_response
+from .errors import BodyTimeoutError, BodyTooLargeError, CrossOriginError, ServiceError, error_response
 
 __all__ = ["BodyLimitMiddleware", "RouteGuardMiddleware"]
 
@@ -104,8 +105,10 @@ def _content_length(scope: Scope) -> int | None:
 
 
 class RouteGuardMiddleware:
-    """Per route, before any of the body is read: the API token, and the JSON body limit.
+    """Per route, before any of the body is read: the origin (CSRF), the API token, and the JSON body limit.
 
+    A POST, PATCH or DELETE that a browser sent from another site is refused (403
+    ``cross_origin``: :func:`_same_origin`).
     ``routes`` are the app's API routes with their full paths (:func:`service.api.api_routes`);
     the first that matches the request is its route, as the router finds it. A route that depends on
     :func:`service.api.deps.require_token` is refused at once without the token (401)
@@ -130,6 +133,7 @@ class RouteGuardMiddleware:
         route = _route(self.routes, scope)
         if route is not None:
             try:
+                _same_origin(scope)
                 _authorize(route, scope)
             except ServiceError as err:
                 await error_response(err)(scope, receive, send)
@@ -147,6 +151,30 @@ def _route(routes: Sequence[BaseRoute], scope: Scope) -> BaseRoute | None:
         if match == Match.FULL:
             return route
     return None
+
+
+_SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
+
+
+def _same_origin(scope: Scope) -> None:
+    """Refuse a state-changing request that a browser sent from another site (CSRF): one whose
+    ``Sec-Fetch-Site`` says ``cross-site``, or whose ``Origin`` is not this server (its ``Host``).
+    Clients that are not browsers (curl, the CLI, robots) send neither header and pass."""
+    if scope.get("method", "GET") in _SAFE_METHODS:
+        return
+    headers = Headers(scope=scope)
+    if headers.get("sec-fetch-site", "").lower() == "cross-site":
+        raise CrossOriginError("this request came from a page of another site (Sec-Fetch-Site: cross-site); "
+                               "state-changing requests are taken from this server's own page or from "
+                               "clients that are not browsers")
+    origin = headers.get("origin")
+    if origin is None:
+        return
+    given = urlsplit(origin).netloc.lower() if origin != "null" else "null"
+    host = headers.get("host", "").lower()
+    if given != host:
+        raise CrossOriginError(f"Origin {origin!r} is not this server ({host!r}); state-changing requests "
+                               "are taken from this server's own page or from clients that are not browsers")
 
 
 def _authorize(route: BaseRoute, scope: Scope) -> None:
