@@ -17,10 +17,10 @@ __all__ = [
     "Rectangles",
     "RegionShapes",
     "passages",
+    "picture_scale",
     "rectangles",
     "region_shapes",
     "regions_to_label_raster",
-    "picture_scale",
     "render_png",
     "to_feature_collection",
 ]
