@@ -56,7 +56,7 @@ __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["maps"])
 EditKind = Literal["merge", "split", "recut", "resegment"]
-_WRITE_ERRORS = responses(401, 403, 404, 412, 413, 422, 503)
+_WRITE_ERRORS = responses(401, 403, 404, 408, 412, 413, 422, 503)
 
 
 def _stored(lab: Labelling, region_ids: list[int]) -> tuple[int, ...]:
@@ -109,7 +109,7 @@ def _edit_job(lab: Labelling, kind: EditKind, **kw: Any) -> jobs.EditJob:
     summary="Name a region",
     response_model=RegionUpdatedPublic,
     dependencies=NEEDS_TOKEN,
-    responses=responses(401, 403, 404, 412, 422, 428),
+    responses=responses(401, 403, 404, 408, 412, 413, 422, 428),
 )
 def update_region(
     map_id: MapId,
@@ -142,7 +142,7 @@ def update_region(
     response_model=EditPublic,
     response_model_exclude_none=True,
     dependencies=NEEDS_TOKEN,
-    responses=responses(401, 403, 404, 412, 422, 503),
+    responses=responses(401, 403, 404, 408, 412, 413, 422, 503),
 )
 async def resegment_map(
     map_id: MapId, body: ResegmentRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep

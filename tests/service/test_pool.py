@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 
 from segmentation.errors import MapFormatError
-from service.errors import ComputeMemoryError, ComputeTimeoutError, WorkerCrashedError
+from service.errors import ComputeMemoryError, ComputeTimeoutError, QueueFullError, WorkerCrashedError
 from service.jobs import MapSource, load_grid
 from service.pool import WorkerPool
 
@@ -76,6 +76,29 @@ def test_queued_request_times_out_when_all_workers_are_busy() -> None:
         await busy
 
     with_pool(1, body)
+
+
+@pytest.mark.parametrize("max_queued", [0, 1])
+def test_a_full_queue_refuses_at_once(max_queued: int) -> None:
+    # one worker busy and max_queued requests waiting: the next is refused without waiting
+    async def body(pool: WorkerPool) -> None:
+        await pool.run(os.getpid, timeout_s=60)
+        busy = asyncio.create_task(pool.run(time.sleep, 2, timeout_s=60))
+        await asyncio.sleep(0.1)
+        waiting = [asyncio.create_task(pool.run(os.getpid, timeout_s=60)) for _ in range(max_queued)]
+        await asyncio.sleep(0.1)
+        t0 = time.monotonic()
+        with pytest.raises(QueueFullError, match="MAX_QUEUED"):
+            pool.admit()
+        with pytest.raises(QueueFullError, match=f"{max_queued} requests already wait"):
+            await pool.run(os.getpid, timeout_s=60)
+        assert time.monotonic() - t0 < 0.5
+        await busy
+        await asyncio.gather(*waiting)
+        pool.admit()  # room again
+        await pool.run(os.getpid, timeout_s=60)
+
+    with_pool(1, body, max_queued=max_queued)
 
 
 def test_dead_worker_is_reported_and_replaced() -> None:
