@@ -69,8 +69,20 @@ def _colours(n: int, pairs: NDArray[np.int64]) -> NDArray[np.uint8]:
 
 
 def picture_scale(grid: OccupancyGrid, scale: int | None) -> int:
-    """The upscaling factor :func:`render_png` draws ``grid`` at: ``scale``, checked, or by default
-    enough for about 480 px on the long side; the picture is ``(height * f, width * f)`` pixels."""
+    """The upscaling factor :func:`render_png` draws ``grid`` at.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The map to draw.
+    scale : int or None
+        The factor asked for (1..64), checked; None: enough for about 480 px on the long side.
+
+    Returns
+    -------
+    int
+        The factor ``f``: the picture is ``(height * f, width * f)`` pixels.
+    """
     if scale is None:
         return int(min(_MAX_AUTO_SCALE, max(1, math.ceil(_MIN_SIDE_PX / max(grid.width, grid.height, 1)))))
     if (
