@@ -44,6 +44,8 @@ __all__ = [
     "UnsupportedMediaTypeError",
     "BodyTooLargeError",
     "BodyTimeoutError",
+    "PictureTooLargeError",
+    "QueueFullError",
     "ComputeTimeoutError",
     "ComputeMemoryError",
     "WorkerCrashedError",
@@ -51,6 +53,7 @@ __all__ = [
     "ForbiddenError",
     "PreconditionRequiredError",
     "OutsideMapError",
+    "CrossOriginError",
     "ERRORS",
     "responses",
     "error_status",
@@ -77,6 +80,14 @@ class BodyTimeoutError(ServiceError, TimeoutError):
     """The request body did not arrive within ``REGIONMAP_BODY_TIMEOUT_S``."""
 
 
+class PictureTooLargeError(ServiceError, ValueError):
+    """A picture of more pixels than ``REGIONMAP_MAX_PICTURE_PIXELS``; the message has the largest scale."""
+
+
+class QueueFullError(ServiceError, RuntimeError):
+    """Every worker is busy and ``REGIONMAP_MAX_QUEUED`` requests already wait for one."""
+
+
 class ComputeTimeoutError(ServiceError, TimeoutError):
     """No worker was free, or the worker did not finish, within ``REGIONMAP_REQUEST_TIMEOUT_S``."""
 
@@ -101,6 +112,10 @@ class OutsideMapError(ServiceError, LookupError):
     """Every point a robot asked about lies beyond the map's grid."""
 
 
+class CrossOriginError(ServiceError, PermissionError):
+    """A state-changing request sent by a browser from a page of another site (CSRF)."""
+
+
 class PreconditionRequiredError(ServiceError, ValueError):
     """A write that must say which version it is based on (``If-Match``) does not."""
 
@@ -116,12 +131,15 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (MapFormatError, 422, "invalid_map", "a malformed map"),
     (UnsupportedMediaTypeError, 415, "unsupported_media_type", "a Content-Type not read here"),
     (BodyTooLargeError, 413, "body_too_large", "a body longer than the server's limit"),
+    (PictureTooLargeError, 422, "picture_too_large", "a picture of more pixels than the server draws"),
+    (QueueFullError, 503, "queue_full", "every worker is busy and the queue is full; retry later"),
     (ComputeTimeoutError, 503, "timeout", "the time limit passed, or no worker was free; retry later"),
     (WorkerCrashedError, 503, "worker_crashed", "the worker died; retry later"),
     (ComputeMemoryError, 413, "memory_limit", "more memory than a worker may use"),
     (BodyTimeoutError, 408, "body_timeout", "the body did not arrive within the body time limit"),
     (UnauthorizedError, 401, "unauthorized", "the API token is missing (only when the server has one)"),
     (ForbiddenError, 403, "forbidden", "the API token is wrong"),
+    (CrossOriginError, 403, "cross_origin", "a state-changing request from a page of another site"),
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
     (MapVersionNotStoredError, 404, "version_not_found", "no such version of the map"),
@@ -157,8 +175,17 @@ def _bad_body(exc: BaseException) -> bool:
             and exc.detail == _FASTAPI_BAD_BODY)
 
 
+def _unwrapped(exc: BaseException) -> BaseException:
+    """FastAPI answers any error while it reads a JSON body with its 400; a body limit's error
+    (:class:`BodyTooLargeError`, :class:`BodyTimeoutError`) is its cause and answers for itself."""
+    if _bad_body(exc) and isinstance(exc.__cause__, BodyTooLargeError | BodyTimeoutError | ClientDisconnect):
+        return exc.__cause__
+    return exc
+
+
 def error_status(exc: BaseException) -> tuple[int, str]:
     """``(status, type)`` of an exception by :data:`ERRORS`; ``(500, "internal_error")`` if none matches."""
+    exc = _unwrapped(exc)
     for cls, status, kind, _ in ERRORS:
         if isinstance(exc, cls):
             return status, kind
@@ -206,6 +233,7 @@ def _detail(exc: BaseException) -> str:
 
 def error_response(exc: BaseException) -> JSONResponse:
     """The JSON answer for ``exc``: status and type from :data:`ERRORS`, detail from its message."""
+    exc = _unwrapped(exc)
     status, kind = error_status(exc)
     headers: dict[str, str] = {}
     if status == 503:

@@ -7,7 +7,9 @@ the map's ``version``, sent as ``ETag: "<version>"``; ``DELETE`` honours ``If-Ma
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
+from functools import partial
 from typing import Annotated, Any
 from urllib.parse import urlencode
 
@@ -19,12 +21,13 @@ from fastapi.responses import JSONResponse
 import polygons
 from segmentation import ParameterError
 
+from .. import jobs
 from ..caches import PLAIN_PICTURES
-from ..errors import responses
+from ..errors import PictureTooLargeError, responses
 from ..formats import FORMATS, get_format, png
 from ..inputs import media_type, read_job
 from ..jobs import run_segmentation
-from ..labelling import map_public, region_names
+from ..labelling import map_public, stored_map
 from ..maps_schemas import CategoriesPublic, MapListPublic, MapPublic
 from ..params import parse_output_options
 from ..preconditions import etag, if_match
@@ -87,6 +90,7 @@ async def create_map(request: Request, state: StateDep, pool: PoolDep, store: St
     rest, fields = _without_query(request, _MAP_QUERY)
     name = _text_field(fields.get("name"), "name", required=True)
     robot_id = _text_field(fields.get("robot_id"), "robot_id", required=False)
+    pool.admit()  # before the body is read: no more than max_queued bodies wait for a worker
     job = await read_job(rest, state.settings)
     seg = await pool.run(run_segmentation, job, timeout_s=state.settings.request_timeout_s)
     state.metrics.observe_stages(seg.timings)
@@ -112,6 +116,8 @@ def list_maps(
     offset: Annotated[int, Query(ge=0, le=MAX_ID)] = 0,
 ) -> dict[str, Any]:
     """Maps by id, optionally only those of one robot/fleet."""
+    if robot_id is not None:
+        robot_id = _text_field(robot_id, "robot_id", required=False)  # no NUL: PostgreSQL text refuses it
     maps = store.list_maps(robot_id=robot_id, limit=limit, offset=offset)
     return {"maps": [map_public(m) for m in maps], "limit": limit, "offset": offset}
 
@@ -125,14 +131,29 @@ def get_map(map_id: MapId, store: StoreDep, response: Response) -> dict[str, Any
     return map_public(info)
 
 
+def _check_picture(width: int, height: int, factor: int, limit: int) -> None:
+    """Refuse, before drawing, a picture of more than ``limit`` pixels (REGIONMAP_MAX_PICTURE_PIXELS)."""
+    if width * height * factor * factor > limit:
+        largest = math.isqrt(limit // max(width * height, 1))
+        fits = f"the largest scale that fits is {largest}" if largest >= 1 else "no scale fits"
+        raise PictureTooLargeError(
+            f"scale {factor} would draw {width} x {height} cells as {width * factor} x {height * factor} = "
+            f"{width * height * factor * factor} pixels, more than this server's limit of {limit} "
+            f"(REGIONMAP_MAX_PICTURE_PIXELS); {fits}"
+        )
+
+
 @router.get(
     "/maps/{map_id:int}/image.png",
     summary="The map picture",
     response_class=Response,
-    responses={200: {"content": {"image/png": {}}}, **responses(404, 422)},
+    responses={200: {"content": {"image/png": {}}}, **responses(404, 422, 503)},
 )
-def get_image(
+async def get_image(
     map_id: MapId,
+    request: Request,
+    state: StateDep,
+    pool: PoolDep,
     store: StoreDep,
     regions: bool = True,
     labels: bool = True,
@@ -140,22 +161,24 @@ def get_image(
     map_version: Annotated[int | None, Query(ge=1, le=MAX_ID)] = None,
 ) -> Response:
     """The map with its regions coloured and named (``regions=false``: the plain occupancy grid, one
-    image pixel per cell unless ``scale`` is given, which the page draws its polygons over). A new
-    scan (``POST .../versions``) changes the grid: the plain picture is cached for good only when
-    ``map_version`` names the current version."""
-    lab = store.labelling(map_id)
-    seg = lab.segmentation
+    image pixel per cell unless ``scale`` is given, which the page draws its polygons over). The
+    picture is drawn in a worker; one of more than ``max_picture_pixels`` (GET /v1/methods) is refused.
+    A new scan (``POST .../versions``) changes the grid: the plain picture is cached for good only
+    when ``map_version`` names the current version."""
+    lab = await run_in_threadpool(store.labelling, map_id)
+    auto = polygons.picture_scale(lab.segmentation.grid, scale if regions else (scale or 1))
+    _check_picture(lab.map.width, lab.map.height, auto, state.settings.max_picture_pixels)
+    timeout = state.settings.request_timeout_s
     if regions:
-        picture = png.picture(seg, region_names(lab), scale=scale, show_labels=labels)
+        draw = partial(jobs.stored_picture, scale=scale, show_labels=labels)
+        picture = await pool.run(draw, stored_map(lab), timeout_s=timeout, gone=request.is_disconnected)
         return Response(picture, media_type="image/png", headers=etag(lab.map.version))
-    plain = PLAIN_PICTURES.get(
-        (lab.store_key, map_id, lab.map.map_version, scale),
-        lambda: bytes(
-            polygons.render_png(
-                seg.label_raster * 0, seg.grid, scale=scale or 1, show_passages=False, show_labels=False
-            )
-        ),
-    )
+    key = (lab.store_key, map_id, lab.map.map_version, auto)
+    plain = PLAIN_PICTURES.peek(key)
+    if plain is None:
+        plain = await pool.run(partial(jobs.plain_picture, scale=auto), lab.segmentation.grid,
+                               timeout_s=timeout, gone=request.is_disconnected)
+        PLAIN_PICTURES.put(key, plain)
     # a version's grid never changes and map ids are never reused
     if map_version == lab.map.map_version:
         return Response(
@@ -168,18 +191,24 @@ def get_image(
     "/maps/{map_id:int}/export/{format_name}",
     summary="The map's regions in an output format, with their names",
     response_class=Response,
-    responses={200: {"content": {f.media_type: {} for f in FORMATS.values()}}, **responses(404, 422)},
+    responses={200: {"content": {f.media_type: {} for f in FORMATS.values()}}, **responses(404, 422, 503)},
 )
-def export_map(map_id: MapId, format_name: FormatName, request: Request, store: StoreDep) -> Response:
+async def export_map(
+    map_id: MapId, format_name: FormatName, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> Response:
     """The stored regions, keyed by their ids and with their names and categories, in any format of
     ``GET /v1/methods`` (``formats``); the query takes the output parameters. The ETag is the map's
     version."""
     fmt = get_format(format_name)
     options = parse_output_options(request.query_params.multi_items())
-    lab = store.labelling(map_id)
+    lab = await run_in_threadpool(store.labelling, map_id)
+    if fmt.name == png.FORMAT.name:
+        _check_picture(lab.map.width, lab.map.height, polygons.picture_scale(lab.segmentation.grid, None),
+                       state.settings.max_picture_pixels)
     # what names the map in the exports that need a stable key (VDA 5050 mapId, IMDF UUIDs)
     key = {"map_key": f"regionmap-map-{map_id}", "map_etag": lab.map.version}
-    body = fmt.export(lab.segmentation, region_names(lab), {**options, **key})
+    body = await pool.run(jobs.stored_export, stored_map(lab), fmt.name, {**options, **key},
+                          timeout_s=state.settings.request_timeout_s, gone=request.is_disconnected)
     filename = f"map-{map_id}-{fmt.name}{fmt.suffix}"
     return Response(body, media_type=fmt.media_type, headers={
         **etag(lab.map.version), "Content-Disposition": f'attachment; filename="{filename}"'})

@@ -22,11 +22,12 @@ from fastapi.responses import JSONResponse
 from segmentation import get_method
 from segmentation.versions import VersionPlan
 
+from .. import jobs
 from ..errors import responses
 from ..fleet_schemas import VersionCreatedPublic, VersionListPublic
 from ..inputs import media_type, read_job
 from ..jobs import Job, VersionJob, run_version
-from ..labelling import labelling_fc, map_public, names_report
+from ..labelling import map_public, names_report, stored_map
 from ..params import parse_output_options
 from ..preconditions import etag, if_match
 from ..store import Labelling, VersionInfo
@@ -156,11 +157,15 @@ def list_versions(map_id: MapId, store: StoreDep) -> dict[str, Any]:
     response_class=JSONResponse,
     responses={200: {"content": {"application/geo+json": {}}}, **responses(404, 422)},
 )
-def get_version_regions(map_id: MapId, number: VersionNumber, request: Request, store: StoreDep) -> Response:
+async def get_version_regions(
+    map_id: MapId, number: VersionNumber, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
+) -> Response:
     """As ``GET /v1/maps/{id}/regions``, for the version's latest segmentation on its own grid (its
-    own map frame): the names as they stood when that version was current."""
+    own map frame): the names as they stood when that version was current. Built in a worker."""
     options = parse_output_options(request.query_params.multi_items())
-    lab = store.version_labelling(map_id, number)
-    fc = labelling_fc(lab, options)
-    fc["regionmap"]["map_version"] = number
-    return JSONResponse(fc, media_type="application/geo+json", headers=etag(lab.map.version))
+    lab = await run_in_threadpool(store.version_labelling, map_id, number)
+    stored = stored_map(lab)
+    stored = dataclasses.replace(stored, meta={**stored.meta, "map_version": number})
+    body = await pool.run(jobs.stored_regions, stored, options, timeout_s=state.settings.request_timeout_s,
+                          gone=request.is_disconnected)
+    return Response(body, media_type="application/geo+json", headers=etag(lab.map.version))
