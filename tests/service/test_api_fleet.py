@@ -364,8 +364,9 @@ def test_a_ros2_bag_is_a_map_body(client: TestClient, tmp_path: Path) -> None:
 
 
 def test_pieces_put_back_into_a_room_are_reported(client: TestClient) -> None:
-    # new furniture splits rooms of the cluttered floor; the pieces join the room they lie in
-    r = client.post("/v1/maps?name=cluttered", files=_files("floorplan_clutter"))
+    # new furniture splits rooms of the cluttered floor; the pieces join the room they lie in (with
+    # clearance, whose cut the turned scan's clutter splits; the version keeps the map's method)
+    r = client.post("/v1/maps?name=cluttered&method=clearance", files=_files("floorplan_clutter"))
     map_id = r.json()["id"]
     for f in regions(client.get(f"/v1/maps/{map_id}/regions").json()):
         client.patch(f"/v1/maps/{map_id}/regions/{f['id']}", json={"name": f"room {f['id']}"},
