@@ -42,6 +42,13 @@ class LimitsPublic(BaseModel):
     max_body_bytes: int = Field(description="largest request body, bytes (413 above)")
     max_pixels: int = Field(description="largest map, cells (413 above)")
     max_leaves: int = Field(description="largest quadtree, free leaves (413 above)")
+    max_picture_pixels: int = Field(description="largest picture, width x height x scale^2 (422 above)")
+    max_json_body_bytes: int = Field(description="largest JSON body (PATCH, merge, split, re-cut), bytes")
+    max_merge_regions: int = Field(description="most region ids in one merge (422 above)")
+    max_queued: int = Field(description="requests that may wait for a busy worker (503 queue_full above)")
+    max_connections: int = Field(description="open connections the server keeps; beyond, the one waiting "
+                                 "longest for its headers is closed")
+    header_timeout_s: float = Field(description="time for a request's headers to arrive, seconds")
     request_timeout_s: float = Field(description="time limit per request, seconds (503 after)")
     body_timeout_s: float = Field(description="time limit for the whole body to arrive, seconds (408 after)")
     workers: int = Field(description="worker processes; each segments one map at a time")
