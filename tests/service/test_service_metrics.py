@@ -80,7 +80,8 @@ def test_counters_move_with_requests(client: TestClient) -> None:
     assert moved(timed, method="GET", route="/v1/maps/{map_id}") == 2
     assert moved("regionmap_rejected_requests_total", status="413", type="body_too_large") == 1
     # the stages timed in the worker come back with the answer: two segmentations, one GeoJSON
-    for stage in ("load", "quadtree", "graph", "tree", "cut", "raster"):
+    # (the stages every method records; the default adds its own, e.g. walls and merge_basins)
+    for stage in ("load", "quadtree", "graph", "tree", "raster"):
         assert moved("regionmap_segmentation_stage_seconds_count", stage=stage) == 2, stage
     assert moved("regionmap_segmentation_stage_seconds_count", stage="geojson") == 1
     assert value(after, "regionmap_workers") == 1

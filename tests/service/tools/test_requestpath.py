@@ -32,8 +32,8 @@ def test_stage_table_orders_stages_along_the_request_and_takes_median_office_g_a
 
 
 def test_a_stage_without_a_label_is_shown_by_its_key_as_a_sub_stage():
-    table = stage_table([_row("a", load=1.0, walls=0.5)])
-    assert ("walls", "  walls") in [(k, lab) for k, lab, *_ in table]
+    table = stage_table([_row("a", load=1.0, ray_fans=0.5)])
+    assert ("ray_fans", "  ray_fans") in [(k, lab) for k, lab, *_ in table]
 
 
 def test_office_g_column_is_nan_without_that_map():
