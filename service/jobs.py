@@ -12,7 +12,7 @@ import dataclasses
 import json
 import time
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -34,9 +34,12 @@ from segmentation.versions import VersionPlan, new_version
 
 from .caches import SHAPES
 from .formats import DEFAULT_FORMAT, geojson, get_format, png
-from .labelling import Edit, StoredMap, plan_edit, region_meta
 from .params import Options
-from .store import RegionInfo
+
+# the stored-map jobs import the store's layer when they run: `regionmap segment` needs none of it
+if TYPE_CHECKING:
+    from .labelling import Edit, StoredMap
+    from .store import RegionInfo
 
 __all__ = [
     "MapSource",
@@ -149,6 +152,8 @@ def _shapes(stored: StoredMap, options: dict[str, Any]) -> dict[str, Any]:
 
 def stored_regions(stored: StoredMap, options: dict[str, Any]) -> bytes:
     """The map's regions with their ids, names and categories, as GeoJSON bytes."""
+    from .labelling import region_meta
+
     fc = region_meta(geojson.with_names(_shapes(stored, options), stored.names), stored.meta)
     return json.dumps(fc, separators=(",", ":"), allow_nan=False).encode()
 
@@ -220,6 +225,8 @@ def edit(job: EditJob) -> Edit:
     """The edited segmentation with the names carried over (and, for a dry run, its GeoJSON)."""
     new = _edited(job)
     regions = tuple(r.as_region() for r in job.regions)
+    from .labelling import plan_edit
+
     return plan_edit(job.old, regions, new, next_region_id=job.next_region_id,
                      dry_run_meta=job.dry_run_meta, options=job.options)
 

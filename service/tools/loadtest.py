@@ -123,8 +123,13 @@ class Server:
         env["REGIONMAP_WORKERS"] = str(workers)
         if timeout_s is not None:
             env["REGIONMAP_REQUEST_TIMEOUT_S"] = str(timeout_s)
-        if database_url is not None:
-            env["REGIONMAP_DATABASE_URL"] = database_url
+        # without a database of the caller's, one of its own that goes with it (never the working
+        # folder's regionmap.db, whose schema may be another version's)
+        self.scratch = tempfile.TemporaryDirectory(prefix="regionmap-load-") if database_url is None else None
+        if self.scratch is not None:
+            database_url = f"sqlite:///{Path(self.scratch.name) / 'load.db'}"
+        assert database_url is not None
+        env["REGIONMAP_DATABASE_URL"] = database_url
         cmd = [sys.executable, "-m", "service.cli", "serve", "--host", HOST, "--port", str(self.port),
                "--log-level", "warning"]
         # a file, not a pipe: a pipe nobody reads would stall the server once full; closed in stop()
@@ -161,6 +166,8 @@ class Server:
 
     def close(self) -> None:
         self.log.close()
+        if self.scratch is not None:
+            self.scratch.cleanup()
 
 
 @contextmanager
