@@ -6,7 +6,7 @@ import io
 import json
 import math
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,6 +27,7 @@ __all__ = [
     "hole_free_parts",
     "rounded",
     "check_choice",
+    "chosen_regions",
 ]
 
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # fixed, so the same map gives the same bytes
@@ -129,3 +130,29 @@ def check_number(value: Any, name: str, lo: float = -math.inf, hi: float = math.
     if not lo <= value <= hi:
         raise ParameterError(f"{name} must lie in [{lo:g}, {hi:g}], got {value!r}")
     return float(value)
+
+
+def chosen_regions(
+    named: NamedMap,
+    ids: Iterable[int] | None,
+    categories: Iterable[str] | None,
+    *,
+    all_when_unset: bool,
+) -> list[int]:
+    """The ids of the regions chosen by id or category (their union), ascending.
+
+    With neither given, every region when ``all_when_unset`` (an export of the whole map), else a
+    ParameterError (a mask of nothing is a mistake). A choice that selects no region is a
+    ParameterError naming what was asked and the categories the map has.
+    """
+    if ids is None and categories is None and all_when_unset:
+        return [int(r) for r in named.ids.tolist()]
+    ids, categories = (None if ids is None else list(ids)), (None if categories is None else list(categories))
+    chosen = named.select(ids=ids, categories=categories)
+    if not chosen:
+        present = sorted({n.category for n in named.names.values() if n.category is not None})
+        raise ParameterError(
+            f"no region chosen (ids={ids or []}, categories={categories or []}); "
+            f"choose region ids or categories (categories on this map: {present})"
+        )
+    return list(chosen)

@@ -21,12 +21,11 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from segmentation.errors import ParameterError
 from segmentation.grid import OccupancyGrid
 from segmentation.result import Segmentation
 
 from ..named import Named, named_map
-from ._common import Export, check_positive_int, json_bytes, region_polygons
+from ._common import Export, check_positive_int, chosen_regions, json_bytes, region_polygons
 
 __all__ = ["MEDIA_TYPE", "coverage_fields"]
 
@@ -83,13 +82,7 @@ def coverage_fields(
         id, then part (largest first).
     """
     named = named_map(source, regions, grid=grid, region_ids=region_ids)
-    chosen = (
-        named.ids.tolist()
-        if ids is None and categories is None
-        else named.select(ids=ids, categories=categories)
-    )
-    if not chosen:
-        raise ParameterError(f"no region chosen (ids={ids!r}, categories={categories!r})")
+    chosen = chosen_regions(named, ids, categories, all_when_unset=True)
     places = check_positive_int(decimals, "decimals")
     shapes = region_polygons(named, simplify_m=simplify_m)
     fields = []

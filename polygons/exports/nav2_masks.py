@@ -35,7 +35,7 @@ from segmentation.grid import OccupancyGrid, image_rows
 from segmentation.result import Segmentation
 
 from ..named import Named, NamedMap, named_map
-from ._common import Export, check_number, zip_archive
+from ._common import Export, check_number, chosen_regions, zip_archive
 
 __all__ = ["MEDIA_TYPE", "FILTER_TYPES", "keepout_mask", "speed_mask", "binary_mask"]
 
@@ -117,13 +117,7 @@ def _chosen(
     named: NamedMap, ids: Iterable[int] | None, categories: Iterable[str] | None
 ) -> NDArray[np.bool_]:
     """Cells of the regions chosen by id or category; at least one region must be chosen."""
-    chosen = named.select(ids=ids, categories=categories)
-    if not chosen:
-        present = sorted({n.category for n in named.names.values() if n.category is not None})
-        raise ParameterError(
-            f"no region chosen (ids={list(ids or [])}, categories={list(categories or [])}); "
-            f"choose region ids or categories (categories on this map: {present})"
-        )
+    chosen = chosen_regions(named, ids, categories, all_when_unset=False)
     return np.isin(named.id_raster, chosen)
 
 

@@ -32,6 +32,7 @@ from ._common import (
     check_choice,
     check_number,
     check_positive_int,
+    chosen_regions,
     hole_free_parts,
     json_bytes,
     region_polygons,
@@ -181,13 +182,7 @@ def zone_set(
     """
     params = _parameters(zone_type, parameters)
     named = named_map(source, regions, grid=grid, region_ids=region_ids)
-    chosen = (
-        named.ids.tolist()
-        if ids is None and categories is None
-        else named.select(ids=ids, categories=categories)
-    )
-    if not chosen:
-        raise ParameterError(f"no region chosen (ids={ids!r}, categories={categories!r})")
+    chosen = chosen_regions(named, ids, categories, all_when_unset=True)
     places = check_positive_int(decimals, "decimals")
     shapes = region_polygons(named, simplify_m=simplify_m)
     zones = []

@@ -14,9 +14,10 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from polygons import exports
-from polygons.exports._common import hole_free_parts, region_polygons
+from polygons.exports._common import chosen_regions, hole_free_parts, region_polygons
 from polygons.georef import GeoAnchor
 from polygons.named import named_map
+from segmentation.errors import ParameterError
 from segmentation.grid import OccupancyGrid
 
 OPTIONS = {
@@ -64,3 +65,29 @@ def test_hole_free_parts_tile_every_region_exactly(raster):
         assert all(p.is_valid and len(p.interiors) == 0 and shapely.is_ccw(p.exterior) for p in parts)
         assert sum(p.area for p in parts) == pytest.approx(geom.area, rel=1e-9)
         assert shapely.union_all(parts).symmetric_difference(geom).area < 1e-9
+
+
+@pytest.mark.parametrize(
+    ("ids", "categories", "all_when_unset", "chosen"),
+    [
+        (None, None, True, [11, 12, 13, 14]),  # the whole map
+        ([13, 11], None, False, [11, 13]),  # ascending
+        ([12], ["storage", "room"], False, [11, 12, 14]),  # the union of both choices
+        (iter([12]), None, False, [12]),  # any iterable
+    ],
+)
+def test_chosen_regions(ids, categories, all_when_unset, chosen):
+    r, g = floor()
+    named = named_map(r, NAMES, grid=g, region_ids=REGION_IDS)
+    assert chosen_regions(named, ids, categories, all_when_unset=all_when_unset) == chosen
+
+
+@pytest.mark.parametrize(
+    ("ids", "categories", "all_when_unset"),
+    [(None, None, False), ([], [], True), (None, ["kitchen"], True)],
+)
+def test_chosen_regions_refuses_an_empty_choice_naming_the_categories(ids, categories, all_when_unset):
+    r, g = floor()
+    named = named_map(r, NAMES, grid=g, region_ids=REGION_IDS)
+    with pytest.raises(ParameterError, match=r"no region chosen .*'corridor', 'office', 'room', 'storage'"):
+        chosen_regions(named, ids, categories, all_when_unset=all_when_unset)
