@@ -1,4 +1,4 @@
-"""A PNG picture of a segmentation: map shades, coloured regions, passages, ids, scale bar.
+"""A PNG picture of a segmentation: map shades, coloured regions, passages, ids or names, scale bar.
 
 Drawn in the pixel frame (image row 0 at the top, the grid flipped), upscaled by an
 integer factor for small maps so that text stays legible. Colours are deterministic:
@@ -22,6 +22,7 @@ from segmentation.grid import FREE_MAX, OccupancyGrid, image_rows
 from segmentation.result import Segmentation
 
 from ._common import check_names, resolve_source
+from ._text import LabelText, draw_text, layout_text, text_advance
 from .shapes import RegionShapes, region_shapes
 from .topology import passages
 
@@ -40,6 +41,7 @@ _OUTLINE_BGR = (40, 40, 40)
 _FILL_ALPHA = 0.55
 _MIN_SIDE_PX = 480  # small maps are upscaled to about this size
 _MAX_AUTO_SCALE = 64
+_CAP_PX_PER_SIZE = 21.0  # capital height in pixels at text size 1
 _BAR_LENGTHS_M = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0)
 
 
@@ -94,13 +96,9 @@ def picture_scale(grid: OccupancyGrid, scale: int | None) -> int:
     return int(scale)
 
 
-def _text_box(text: str, centre: tuple[float, float], size: float) -> tuple[float, float, float, float]:
-    """(x0, y0, x1, y1) pixels that :func:`_text` covers with glyphs and halo."""
-    font, thick = cv2.FONT_HERSHEY_SIMPLEX, max(1, round(size * 2))
-    halo = max(2, round(size * 2.5))
-    (tw, th), base = cv2.getTextSize(text, font, size, thick)
-    x0, y0 = centre[0] - tw / 2 - halo, centre[1] - th / 2 - halo
-    return (x0, y0, x0 + tw + 2 * halo, y0 + th + base + 2 * halo)
+def _label(text: str, centre: tuple[float, float], size: float) -> LabelText:
+    """``text`` laid out centred on ``centre`` (pixels) at font size ``size``, with its halo."""
+    return layout_text(text, centre, cap_px=_CAP_PX_PER_SIZE * size, halo_px=max(2, round(size * 2.5)))
 
 
 def place_labels(
@@ -131,32 +129,6 @@ def place_labels(
     return sorted(kept)
 
 
-def _text(img: NDArray[np.uint8], text: str, centre: tuple[float, float], size: float) -> None:
-    """Draw ``text`` centred on ``centre`` (pixels), dark on a white halo.
-
-    The halo is the dilated glyph mask: a thicker putText would also space glyphs wider.
-    """
-    font, thick = cv2.FONT_HERSHEY_SIMPLEX, max(1, round(size * 2))
-    halo = max(2, round(size * 2.5))
-    (tw, th), base = cv2.getTextSize(text, font, size, thick)
-    pad = halo + thick
-    mask = np.zeros((th + base + 2 * pad, tw + 2 * pad), dtype=np.uint8)
-    cv2.putText(mask, text, (pad, pad + th), font, size, 255, thick, cv2.LINE_AA)
-    ring = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * halo + 1, 2 * halo + 1)))
-    x0, y0 = round(centre[0] - tw / 2) - pad, round(centre[1] - th / 2) - pad
-    # Clip the text box to the image.
-    ix0, iy0 = max(x0, 0), max(y0, 0)
-    ix1, iy1 = min(x0 + mask.shape[1], img.shape[1]), min(y0 + mask.shape[0], img.shape[0])
-    if ix1 <= ix0 or iy1 <= iy0:
-        return
-    sl = (slice(iy0 - y0, iy1 - y0), slice(ix0 - x0, ix1 - x0))
-    roi = img[iy0:iy1, ix0:ix1].astype(np.float64)
-    for alpha, value in ((ring[sl], 255.0), (mask[sl], 20.0)):
-        a = alpha[..., None] / 255.0
-        roi = np.asarray(roi * (1 - a) + value * a, dtype=np.float64)
-    img[iy0:iy1, ix0:ix1] = np.rint(roi).astype(np.uint8)
-
-
 def _scale_bar(img: NDArray[np.uint8], px_per_m: float, size: float) -> None:
     """A bar of a round length, at most a quarter of the image width, bottom left, labelled to its right."""
     h, w = img.shape[:2]
@@ -168,9 +140,9 @@ def _scale_bar(img: NDArray[np.uint8], px_per_m: float, size: float) -> None:
     x0, y = margin, h - margin
     cv2.line(img, (x0, y), (x0 + length, y), (255, 255, 255), thick + 4)
     cv2.line(img, (x0, y), (x0 + length, y), (20, 20, 20), thick)
-    label, small = f"{length_m:g} m", 0.75 * size
-    (tw, _), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, small, max(1, round(small * 2)))
-    _text(img, label, (x0 + length + margin / 2 + tw / 2, y), small)
+    text, small = f"{length_m:g} m", 0.75 * size
+    width = text_advance(text, cap_px=_CAP_PX_PER_SIZE * small)
+    draw_text(img, _label(text, (x0 + length + margin / 2 + width / 2, y), small))
 
 
 def _fill(ids: NDArray[np.int32], grey: NDArray[np.uint8], colours: NDArray[np.uint8]) -> NDArray[np.uint8]:
@@ -216,18 +188,17 @@ def _polylines(img, lines: list[NDArray[np.float64]], colour, thickness: int, sc
         cv2.polylines(img, pts, False, colour, thickness, cv2.LINE_8, shift)
 
 
-def _labels(shapes: RegionShapes, names: Mapping[int, str], factor: int, size: float
-            ) -> list[tuple[str, tuple[float, float]]]:
-    """The labels drawn: text and centre (pixels of the picture), those that do not fit left out."""
+def _labels(shapes: RegionShapes, names: Mapping[int, str], factor: int, size: float) -> list[LabelText]:
+    """The labels drawn, laid out on the picture; those that do not fit left out."""
     texts = [names.get(rid, str(rid)) for rid in shapes.ids.tolist()]
     centres = [(u * factor, v * factor) for u, v in shapes.label_points.tolist()]
-    boxes = [_text_box(text, c, size) for text, c in zip(texts, centres, strict=True)]
-    keep = place_labels(boxes, shapes.n_pixels.astype(np.float64).tolist())
-    return [(texts[i], centres[i]) for i in keep]
+    labels = [_label(text, c, size) for text, c in zip(texts, centres, strict=True)]
+    keep = place_labels([label.box for label in labels], shapes.n_pixels.astype(np.float64).tolist())
+    return [labels[i] for i in keep]
 
 
 def _font_size(shape: tuple[int, ...]) -> float:
-    """Hershey font scale for a picture of ``shape`` (pixels)."""
+    """Text size for a picture of ``shape`` (pixels): capitals ``_CAP_PX_PER_SIZE`` times this tall."""
     return float(np.clip(0.35 + max(shape) / 1400.0, 0.4, 2.5))
 
 
@@ -245,7 +216,7 @@ def drawn_labels(
     shapes = region_shapes(raster, grid, frame="pixel", region_ids=ids)
     size = _font_size((grid.height * factor, grid.width * factor))
     labels = _labels(shapes, check_names(names, shapes.ids), factor, size)
-    return [(text, _text_box(text, centre, size)) for text, centre in labels]
+    return [(label.text, label.box) for label in labels]
 
 
 def render_png(
@@ -266,8 +237,9 @@ def render_png(
     grid : OccupancyGrid, optional
         Required with a raster; defaults to ``source.grid``.
     names : mapping of int to str, keyword-only
-        Region id -> text written at its label point instead of the id. Hershey fonts
-        draw ASCII only.
+        Region id -> text written at its label point instead of the id: Latin, Greek and
+        Cyrillic in Noto Sans, Chinese, Japanese and Korean in Noto Sans CJK (see
+        :mod:`polygons._text`).
     scale : int, keyword-only
         Integer upscaling factor (1..64); default: enough for about 480 px on the long side.
     show_passages, show_labels : bool, keyword-only
@@ -302,8 +274,8 @@ def render_png(
         _polylines(img, doors, _PASSAGE_BGR, max(3, round(size * 5), factor // 3), factor)
     _scale_bar(img, factor / grid.resolution, size)
     if show_labels:
-        for text, centre in _labels(shapes, names, factor, size):
-            _text(img, text, centre, size)
+        for label in _labels(shapes, names, factor, size):
+            draw_text(img, label)
     ok, png = cv2.imencode(".png", img)
     if not ok:
         raise RuntimeError("cv2.imencode failed to encode the rendered image")

@@ -176,7 +176,7 @@ def test_place_labels(boxes, priority, kept):
     assert place_labels(boxes, priority) == kept
 
 
-def _crowded(n: int = 12, room: int = 6) -> np.ndarray:
+def _crowded(n: int = 16, room: int = 6) -> np.ndarray:
     """An n x n checkerboard of small rooms (room x room cells each): ids 1..n*n, most labels cannot fit."""
     rows = np.repeat(np.arange(n), room)
     return (rows[:, None] * n + rows[None, :] + 1).astype(np.int32)
@@ -186,7 +186,7 @@ def test_labels_on_a_crowded_map_never_overlap():
     raster = _crowded()
     grid = OccupancyGrid(np.zeros(raster.shape, np.int8), 0.05)
     labels = drawn_labels(raster, grid)
-    assert 0 < len(labels) < 144  # some dropped, some drawn
+    assert 0 < len(labels) < 256  # some dropped, some drawn
     for i, (_, a) in enumerate(labels):
         for _, b in labels[i + 1 :]:
             assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (a, b)
@@ -197,3 +197,41 @@ def test_the_largest_regions_keep_their_labels():
     raster[:12, :12] = 100  # one large region over four small ones
     grid = OccupancyGrid(np.zeros(raster.shape, np.int8), 0.05)
     assert "100" in [text for text, _ in drawn_labels(raster, grid)]
+
+
+def _label_crop(raster, grid, names, region_id):
+    """The picture named ``names`` (no passages), cropped to region ``region_id``'s label box."""
+    img = decode(render_png(raster, grid, names=names, show_passages=False))
+    x0, y0, x1, y1 = (int(v) for v in dict(drawn_labels(raster, grid, names=names))[names[region_id]])
+    return img[y0:y1, x0:x1]
+
+
+@pytest.mark.parametrize("name", ["厨房", "Κουζίνα", "Кухня", "Küche"])
+def test_names_in_other_scripts_are_drawn_with_their_glyphs(name):
+    raster, grid = two_rooms(40, 60)
+    drawn = _label_crop(raster, grid, {1: name, 2: "lab"}, 1)
+    assert (drawn.max(axis=2) <= 40).any() and (drawn.min(axis=2) == 255).any()  # dark ink on the halo
+    # what an ASCII-only font draws, and what a font without these glyphs draws
+    for stand_in in ("?" * len(name), "\U0010ffff" * len(name)):
+        other = _label_crop(raster, grid, {1: stand_in, 2: "lab"}, 1)
+        assert drawn.shape != other.shape or np.any(drawn != other), stand_in
+
+
+def test_labels_change_only_pixels_inside_their_boxes():
+    raster, grid = two_rooms(40, 60)
+    names = {1: "厨房 Κουζίνα", 2: "Кухня"}
+    with_labels = decode(render_png(raster, grid, names=names))
+    without = decode(render_png(raster, grid, names=names, show_labels=False))
+    inside = np.zeros(with_labels.shape[:2], bool)
+    for _, (x0, y0, x1, y1) in drawn_labels(raster, grid, names=names):
+        inside[int(y0) : int(y1), int(x0) : int(x1)] = True
+    changed = np.any(with_labels != without, axis=2)
+    assert changed.any() and not (changed & ~inside).any()
+
+
+def test_latin_capitals_keep_their_height():
+    raster, grid = two_rooms(40, 60)  # 320 x 480 pixels: text size 0.35 + 480 / 1400
+    img = decode(render_png(raster, grid, names={1: "HH", 2: "HH"}, show_passages=False))
+    (_, (x0, y0, x1, y1)), _ = drawn_labels(raster, grid, names={1: "HH", 2: "HH"})
+    ink = np.flatnonzero((img[int(y0) : int(y1), int(x0) : int(x1)].max(axis=2) < 128).any(axis=1))
+    assert abs(len(ink) - 21 * (0.35 + 480 / 1400)) <= 1.5  # capitals 21 px tall at text size 1

@@ -440,6 +440,28 @@ def test_images(client: TestClient) -> None:
     assert plain.shape[:2] == (340, 540)  # one pixel per cell: the page draws its polygons over it
 
 
+def test_image_draws_names_in_other_scripts(client: TestClient) -> None:
+    m = upload(client)
+    feats, etag = regions(client, m["id"])
+    ids = [f["properties"]["id"] for f in feats[:3]]
+
+    def picture(*texts: str) -> np.ndarray:
+        nonlocal etag
+        for rid, text in zip(ids, texts, strict=True):
+            r = name(client, m["id"], rid, etag, name=text)
+            assert r.status_code == 200, r.text
+            etag = r.headers["etag"]
+        r = client.get(f"/v1/maps/{m['id']}/image.png")
+        assert r.status_code == 200
+        return cv2.imdecode(np.frombuffer(r.content, np.uint8), cv2.IMREAD_COLOR)
+
+    named = picture("厨房", "Κουζίνα", "Кухня")
+    # what a font limited to ASCII draws, and what a font without these glyphs draws
+    assert np.any(named != picture("??", "???????", "?????"))
+    assert np.any(named != picture(*("\U0001f642" * n for n in (2, 7, 5))))  # an emoji: neither font has it
+    assert np.array_equal(named, picture("厨房", "Κουζίνα", "Кухня"))
+
+
 def test_delete(client: TestClient) -> None:
     m = upload(client)
     assert client.delete(f"/v1/maps/{m['id']}", headers={"If-Match": '"5"'}).status_code == 412
