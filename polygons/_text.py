@@ -96,11 +96,14 @@ def _font(face: int, em_px: int) -> ImageFont.FreeTypeFont:
 
 @dataclass(frozen=True)
 class _Glyph:
-    """One character's advance (pixels) and bitmap, whose top left is at (x0, y0) from the pen (y down)."""
+    """One character's advance (pixels) and bitmap (width x height), whose top left is at (x0, y0) from
+    the pen (y down)."""
 
     advance: float
     x0: int
     y0: int
+    width: int
+    height: int
     bitmap: NDArray[np.uint8]
 
 
@@ -116,7 +119,8 @@ def _glyph(face: int, em_px: int, char: str) -> _Glyph:
         ImageDraw.Draw(image).text((-x0, -y0), char, font=font, fill=255, anchor="ls")
         bitmap = np.asarray(image, dtype=np.uint8)
     bitmap.flags.writeable = False
-    return _Glyph(float(font.getlength(char)), x0, y0, bitmap)
+    height, width = bitmap.shape
+    return _Glyph(float(font.getlength(char)), x0, y0, width, height, bitmap)
 
 
 @functools.lru_cache(maxsize=65536)
@@ -138,6 +142,8 @@ def _face_of(char: str) -> int | None:
 
 def _drawable(text: str) -> str:
     """``text`` composed (NFC), control characters as spaces, invisible format characters dropped."""
+    if text.isascii() and text.isprintable():
+        return text
     chars = []
     for char in unicodedata.normalize("NFC", text):
         kind = unicodedata.category(char)
@@ -153,16 +159,27 @@ def _em_px(cap_px: float) -> int:
     return max(1, round(cap_px / _CAP_EM))
 
 
-def _pen(text: str, em_px: int) -> tuple[list[tuple[int, str, int]], float]:
-    """Each character's (face, character, pen x in pixels) along the baseline, and the total advance."""
+def _pen(text: str, em_px: int) -> tuple[list[tuple[int, str, int]], float, tuple[int, int, int, int]]:
+    """Each character's (face, character, pen x in pixels) along the baseline, the total advance, and
+    the (x0, y0, x1, y1) of the glyphs' bitmaps around the baseline's left end (all zero without ink)."""
     placed: list[tuple[int, str, int]] = []
     x, face = 0.0, 0
+    left = top = right = bottom = 0
+    inked = False
     for char in _drawable(text):
         own = _face_of(char)
         face = own if own is not None else face
-        placed.append((face, char, round(x)))
-        x += _glyph(face, em_px, char).advance
-    return placed, x
+        pen = round(x)
+        placed.append((face, char, pen))
+        g = _glyph(face, em_px, char)
+        x += g.advance
+        if g.width:
+            x0, x1, y1 = pen + g.x0, pen + g.x0 + g.width, g.y0 + g.height
+            if inked:
+                left, top, right, bottom = min(left, x0), min(top, g.y0), max(right, x1), max(bottom, y1)
+            else:
+                left, top, right, bottom, inked = x0, g.y0, x1, y1, True
+    return placed, x, (left, top, right, bottom)
 
 
 def text_advance(text: str, *, cap_px: float) -> float:
@@ -227,16 +244,7 @@ def layout_text(text: str, centre: tuple[float, float], *, cap_px: float, halo_p
         Width of the white halo, pixels.
     """
     em_px = _em_px(cap_px)
-    placed, advance = _pen(text, em_px)
-    boxes = []
-    for face, char, x in placed:
-        g = _glyph(face, em_px, char)
-        if g.bitmap.size:
-            boxes.append((x + g.x0, g.y0, x + g.x0 + g.bitmap.shape[1], g.y0 + g.bitmap.shape[0]))
-    ink = (0, 0, 0, 0)
-    if boxes:
-        lefts, tops, rights, bottoms = zip(*boxes, strict=True)
-        ink = (min(lefts), min(tops), max(rights), max(bottoms))
+    placed, advance, ink = _pen(text, em_px)
     origin = (round(centre[0] - advance / 2), round(centre[1] + cap_px / 2))
     return LabelText(text, tuple(placed), em_px, origin, round(advance), ink, halo_px)
 
@@ -248,9 +256,9 @@ def _mask(label: LabelText) -> NDArray[np.uint8]:
     mask = np.zeros((y1 - y0 + 2 * pad, x1 - x0 + 2 * pad), dtype=np.uint8)
     for face, char, x in label.glyphs:
         g = _glyph(face, label.em_px, char)
-        if g.bitmap.size:
+        if g.width:
             top, left = g.y0 - y0 + pad, x + g.x0 - x0 + pad
-            window = mask[top : top + g.bitmap.shape[0], left : left + g.bitmap.shape[1]]
+            window = mask[top : top + g.height, left : left + g.width]
             np.maximum(window, g.bitmap, out=window)  # overlapping glyphs (marks): the darker wins
     return mask
 

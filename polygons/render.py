@@ -120,12 +120,22 @@ def place_labels(
         intersects one already kept (touching edges do not count), so a crowded map shows
         its larger regions' labels and never glyphs of two ids run together.
     """
-    order = sorted(range(len(boxes)), key=lambda i: (-priority[i], i))
+    if not boxes:
+        return []
+    # Kept boxes are filed in the cells of a grid about one typical box across, so that each
+    # label is checked against the kept labels near it only (a map of 60,000 regions).
+    cell = max(1.0, float(np.median([max(x1 - x0, y1 - y0) for x0, y0, x1, y1 in boxes])))
+    filed: dict[tuple[int, int], list[int]] = {}
     kept: list[int] = []
-    for i in order:
+    for i in sorted(range(len(boxes)), key=lambda i: (-priority[i], i)):
         x0, y0, x1, y1 = boxes[i]
-        if all(x1 <= a0 or a1 <= x0 or y1 <= b0 or b1 <= y0 for a0, b0, a1, b1 in (boxes[j] for j in kept)):
+        cells = [(cx, cy) for cx in range(math.floor(x0 / cell), math.floor(x1 / cell) + 1)
+                 for cy in range(math.floor(y0 / cell), math.floor(y1 / cell) + 1)]
+        near = {j for c in cells for j in filed.get(c, ())}
+        if all(x1 <= a0 or a1 <= x0 or y1 <= b0 or b1 <= y0 for a0, b0, a1, b1 in (boxes[j] for j in near)):
             kept.append(i)
+            for c in cells:
+                filed.setdefault(c, []).append(i)
     return sorted(kept)
 
 

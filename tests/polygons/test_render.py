@@ -5,6 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from polygons import region_shapes, render_png
 from polygons.render import _FILL_ALPHA, PALETTE, _colours, drawn_labels, place_labels
@@ -235,3 +237,29 @@ def test_latin_capitals_keep_their_height():
     (_, (x0, y0, x1, y1)), _ = drawn_labels(raster, grid, names={1: "HH", 2: "HH"})
     ink = np.flatnonzero((img[int(y0) : int(y1), int(x0) : int(x1)].max(axis=2) < 128).any(axis=1))
     assert abs(len(ink) - 21 * (0.35 + 480 / 1400)) <= 1.5  # capitals 21 px tall at text size 1
+
+
+def _place_labels_pairwise(boxes, priority):
+    """place_labels' rule written out: each label against every label kept before it."""
+    kept = []
+    for i in sorted(range(len(boxes)), key=lambda i: (-priority[i], i)):
+        x0, y0, x1, y1 = boxes[i]
+        if all(x1 <= a0 or a1 <= x0 or y1 <= b0 or b1 <= y0 for a0, b0, a1, b1 in (boxes[j] for j in kept)):
+            kept.append(i)
+    return sorted(kept)
+
+
+_coord = st.integers(-50, 400)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(_coord, _coord, st.integers(0, 120), st.integers(0, 40), st.integers(0, 5)),
+        max_size=60,
+    )
+)
+def test_place_labels_keeps_what_the_pairwise_rule_keeps(rows):
+    boxes = [(x, y, x + w, y + h) for x, y, w, h, _ in rows]
+    priority = [p for *_, p in rows]
+    assert place_labels(boxes, priority) == _place_labels_pairwise(boxes, priority)
