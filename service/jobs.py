@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
@@ -39,7 +40,7 @@ from .params import Options
 # the stored-map jobs import the store's layer when they run: `regionmap segment` needs none of it
 if TYPE_CHECKING:
     from .labelling import Edit, StoredMap
-    from .store import RegionInfo
+    from .rows import GridRow
 
 __all__ = [
     "MapSource",
@@ -58,8 +59,10 @@ __all__ = [
     "stored_picture",
     "plain_picture",
     "stored_export",
+    "check_picture",
     "EditJob",
     "edit",
+    "dry_run",
     "warm_up",
 ]
 
@@ -114,9 +117,10 @@ def segment_grid(grid: OccupancyGrid, options: Options, *, max_leaves: int | Non
 
 @dataclass(frozen=True, eq=False)
 class GridJob:
-    """A stored map's grid to segment again, with another method or other parameters."""
+    """A stored map's grid (its row, decoded in the worker) to segment again, with another method or
+    other parameters."""
 
-    grid: OccupancyGrid
+    grid: GridRow
     method: str
     params: dict[str, Any]
     max_leaves: int | None = None
@@ -124,7 +128,7 @@ class GridJob:
 
 def segment_stored_grid(job: GridJob) -> Segmentation:
     """Segment a stored map's grid again."""
-    return segment(job.grid, method=job.method, max_leaves=job.max_leaves, **job.params)
+    return segment(job.grid.decode(), method=job.method, max_leaves=job.max_leaves, **job.params)
 
 
 def run_segmentation(job: Job) -> Segmentation:
@@ -158,20 +162,45 @@ def stored_regions(stored: StoredMap, options: dict[str, Any]) -> bytes:
     return json.dumps(fc, separators=(",", ":"), allow_nan=False).encode()
 
 
-def stored_picture(stored: StoredMap, *, scale: int | None, show_labels: bool) -> bytes:
-    """The map's PNG with its regions coloured and named."""
-    return png.picture(stored.segmentation, stored.names, scale=scale, show_labels=show_labels)
+def check_picture(width: int, height: int, factor: int, *, max_pixels: int) -> None:
+    """Refuse, before drawing, a picture of more than ``max_pixels`` pixels (REGIONMAP_MAX_PICTURE_PIXELS)."""
+    if width * height * factor * factor <= max_pixels:
+        return
+    from .errors import PictureTooLargeError
+
+    largest = math.isqrt(max_pixels // max(width * height, 1))
+    fits = f"the largest scale that fits is {largest}" if largest >= 1 else "no scale fits"
+    raise PictureTooLargeError(
+        f"scale {factor} would draw {width} x {height} cells as {width * factor} x {height * factor} = "
+        f"{width * height * factor * factor} pixels, more than this server's limit of {max_pixels} "
+        f"(REGIONMAP_MAX_PICTURE_PIXELS); {fits}"
+    )
 
 
-def plain_picture(grid: OccupancyGrid, *, scale: int) -> bytes:
+def stored_picture(stored: StoredMap, *, scale: int | None, show_labels: bool, max_pixels: int) -> bytes:
+    """The map's PNG with its regions coloured and named; one of more than ``max_pixels`` is refused."""
+    seg = stored.segmentation
+    factor = polygons.picture_scale(seg.grid, scale)
+    check_picture(seg.grid.width, seg.grid.height, factor, max_pixels=max_pixels)
+    return png.picture(seg, stored.names, scale=scale, show_labels=show_labels)
+
+
+def plain_picture(row: GridRow, *, scale: int, max_pixels: int) -> bytes:
     """The PNG of the plain occupancy grid (no regions), ``scale`` image pixels per cell."""
+    check_picture(row.width, row.height, scale, max_pixels=max_pixels)
+    grid = row.decode()
     blank = np.zeros(grid.cells.shape, np.int32)
     return bytes(polygons.render_png(blank, grid, scale=scale, show_passages=False, show_labels=False))
 
 
-def stored_export(stored: StoredMap, format_name: str, options: dict[str, Any]) -> bytes:
-    """The map's regions, with their names, in an output format."""
-    return get_format(format_name).export(stored.segmentation, stored.names, options)
+def stored_export(stored: StoredMap, format_name: str, options: dict[str, Any], *, max_pixels: int) -> bytes:
+    """The map's regions, with their names, in an output format (a picture of more than ``max_pixels``
+    pixels is refused)."""
+    seg = stored.segmentation
+    if format_name == png.FORMAT.name:
+        check_picture(seg.grid.width, seg.grid.height, polygons.picture_scale(seg.grid, None),
+                      max_pixels=max_pixels)
+    return get_format(format_name).export(seg, stored.names, options)
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,32 +208,41 @@ class EditJob:
     """A structural edit of a stored segmentation: what to do, and how to report it.
 
     ``kind`` is ``merge`` (``region_ids``), ``split`` (``region_ids[0]``, at its weakest
-    links, at ``threshold``, or along ``line_xy_m``, a drawn line in map-frame metres; parts of
-    at least ``min_region_m2``), ``recut`` (the whole
-    tree at ``threshold``) or ``resegment`` (``grid_job``). ``regions`` are the stored
-    regions of ``old`` with their names; ``dry_run_meta`` (dry runs only) the metadata
-    of the answered GeoJSON, shaped by ``options``.
+    links, at ``threshold``, or along ``line``, a drawn line in ``frame`` coordinates:
+    map-frame metres, or pixels with v down from the top-left; parts of at least
+    ``min_region_m2``), ``recut`` (the whole tree at ``threshold``) or ``resegment``
+    (``grid_job``). ``old`` is the stored map (its rows, decoded in the worker) with its
+    names; ``dry_run_meta`` (dry runs only) the metadata of the answered GeoJSON, shaped by
+    ``options``.
     """
 
     kind: Literal["merge", "split", "recut", "resegment"]
-    old: Segmentation
-    regions: tuple[RegionInfo, ...]
+    old: StoredMap
     next_region_id: int
     region_ids: tuple[int, ...] = ()
     threshold: float | None = None
     min_region_m2: float | None = None
-    line_xy_m: tuple[tuple[float, float], ...] | None = None
+    line: tuple[tuple[float, float], ...] | None = None
+    frame: Literal["map", "pixel"] = "map"
     grid_job: GridJob | None = None
     dry_run_meta: dict[str, Any] | None = None
     options: dict[str, Any] | None = None
 
 
-def _edited(job: EditJob) -> Segmentation:
-    old = job.old
+def _line_in_map(grid: OccupancyGrid, line: tuple[tuple[float, float], ...], frame: str) -> np.ndarray:
+    """A drawn line in map-frame metres (pixel coordinates: u right, v down from the top-left)."""
+    xy = np.asarray(line, dtype=np.float64).reshape(-1, 2)
+    if frame == "pixel":
+        xy = grid.grid_to_map(np.stack([xy[:, 0], grid.height - xy[:, 1]], axis=1))
+    return xy
+
+
+def _edited(job: EditJob, old: Segmentation) -> Segmentation:
     if job.kind == "merge":
         return edits.merge_regions(old, list(job.region_ids))
-    if job.kind == "split" and job.line_xy_m is not None:
-        return edits.split_along_line(old, job.region_ids[0], line_xy_m=np.asarray(job.line_xy_m),
+    if job.kind == "split" and job.line is not None:
+        line_xy_m = _line_in_map(old.grid, job.line, job.frame)
+        return edits.split_along_line(old, job.region_ids[0], line_xy_m=line_xy_m,
                                       min_region_m2=job.min_region_m2)
     if job.kind == "split" and job.threshold is not None:
         region = job.region_ids[0]
@@ -223,12 +261,23 @@ def _edited(job: EditJob) -> Segmentation:
 
 def edit(job: EditJob) -> Edit:
     """The edited segmentation with the names carried over (and, for a dry run, its GeoJSON)."""
-    new = _edited(job)
-    regions = tuple(r.as_region() for r in job.regions)
+    old = job.old.segmentation
+    new = _edited(job, old)
     from .labelling import plan_edit
 
-    return plan_edit(job.old, regions, new, next_region_id=job.next_region_id,
+    return plan_edit(old, job.old.regions, new, next_region_id=job.next_region_id,
                      dry_run_meta=job.dry_run_meta, options=job.options)
+
+
+def dry_run(job: EditJob) -> bytes:
+    """A dry run's answer (``EditPublic`` as JSON bytes, nulls of its own fields left out): built here,
+    so that neither the edited segmentation nor its GeoJSON crosses back to the server."""
+    from .labelling import edit_report
+    from .maps_schemas import EditPublic
+
+    assert job.dry_run_meta is not None
+    report = EditPublic.model_validate(edit_report(edit(job)))
+    return report.model_dump_json(exclude_none=True).encode()
 
 
 def warm_up() -> bool:

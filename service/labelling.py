@@ -21,7 +21,8 @@ from segmentation.versions import VersionPlan
 
 from .formats import RegionNames, geojson, robot
 from .params import parse_output_options
-from .store import CATEGORIES, Labelling, MapInfo, RegionInfo, Store
+from .rows import SegmentationRows, decoded
+from .store import CATEGORIES, Labelling, LabellingRows, MapInfo, Store
 
 __all__ = [
     "map_public", "region_names", "StoredMap", "stored_map", "region_meta", "map_meta", "Edit", "plan_edit",
@@ -68,28 +69,45 @@ def region_meta(fc: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
 
 @dataclass(frozen=True, eq=False)
 class StoredMap:
-    """A stored map's current segmentation as a worker needs it: the segmentation, its stored
-    regions with what people named them, the ``regionmap`` metadata of its GeoJSON, and the key
-    of the segmentation row (it never changes: what is derived from it may be cached by it)."""
+    """A stored map's current segmentation as a worker needs it: its rows (compressed, decoded in the
+    worker), the regions people named or categorised, and the ``regionmap`` metadata of its GeoJSON.
 
-    segmentation: Segmentation
-    regions: tuple[RegionInfo, ...]
+    What is derived from the segmentation may be cached by ``cache_key``: segmentation rows never change.
+    """
+
+    rows: SegmentationRows
+    named: tuple[Region, ...]
     meta: dict[str, Any]
-    cache_key: tuple[str, int]
+
+    @property
+    def cache_key(self) -> tuple[str, int, int]:
+        return self.rows.key
+
+    @property
+    def segmentation(self) -> Segmentation:
+        """The decoded segmentation (once per process while kept: :func:`service.rows.decoded`)."""
+        return decoded(self.rows)
+
+    @property
+    def regions(self) -> tuple[Region, ...]:
+        """Every region by label, with what a person said it is (built in the worker: maps may have
+        tens of thousands of regions)."""
+        named = {r.label: r for r in self.named}
+        return tuple(named.get(label) or Region(rid, label)
+                     for label, rid in enumerate(self.rows.region_ids.tolist(), start=1))
 
     @property
     def names(self) -> dict[int, RegionNames]:
-        """What a person said each region is, by region id (built in the worker: maps may have
-        tens of thousands of regions)."""
+        """What a person said each region is, by region id."""
         return {r.region_id: RegionNames(r.name, r.category) for r in self.regions}
 
 
-def stored_map(lab: Labelling) -> StoredMap:
-    """What a worker needs of a stored map to draw or export it."""
-    return StoredMap(lab.segmentation, lab.regions, map_meta(lab), lab.cache_key)
+def stored_map(lab: LabellingRows) -> StoredMap:
+    """What a worker needs of a stored map to draw, export or edit it."""
+    return StoredMap(lab.rows, lab.named, map_meta(lab))
 
 
-def map_meta(lab: Labelling) -> dict[str, Any]:
+def map_meta(lab: Labelling | LabellingRows) -> dict[str, Any]:
     """The ``regionmap`` metadata of a stored map's GeoJSON: the map and the version it shows."""
     return {"map_id": lab.map.id, "version": lab.map.version, "revision": lab.map.revision,
             "map_version": lab.map.map_version}
@@ -180,7 +198,9 @@ def edit_report(edit: Edit) -> dict[str, Any]:
             "regions": edit.regions}
 
 
-def store_edit(store: Store, lab: Labelling, edit: Edit, *, reason: str, expected: int) -> dict[str, Any]:
+def store_edit(
+    store: Store, lab: Labelling | LabellingRows, edit: Edit, *, reason: str, expected: int
+) -> dict[str, Any]:
     """Store ``edit`` as the map's new segmentation if the map is still at ``expected``; the answer."""
     info = store.replace_segmentation(
         lab.map.id,

@@ -28,20 +28,17 @@ timeout instead of failing on a lock upgrade.
 from __future__ import annotations
 
 import dataclasses
-import io
 import threading
 import uuid
-import zlib
 from collections import OrderedDict
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Literal, get_args
+from typing import Any, Literal, cast, get_args
 
 import numpy as np
-from numpy.typing import NDArray
 from sqlalchemy import (
     JSON,
     BigInteger,
@@ -63,10 +60,19 @@ from sqlalchemy.engine import Engine, make_url
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column
 from sqlalchemy.pool import StaticPool
 
-from segmentation import Leaves, OccupancyGrid, RegionMapError, Segmentation, Tree
+from segmentation import OccupancyGrid, RegionMapError, Segmentation
 from segmentation.carryover import Region
 
 from . import schema
+from .caches import Lru
+from .rows import (
+    GridRow,
+    SegmentationRows,
+    decode_segmentation,
+    encode_grid,
+    encode_segmentation,
+    segmentation_nbytes,
+)
 
 __all__ = [
     "DEFAULT_DATABASE_URL",
@@ -83,6 +89,7 @@ __all__ = [
     "Labelling",
     "Store",
     "metadata",
+    "LabellingRows",
     "encode_segmentation",
     "decode_segmentation",
 ]
@@ -107,17 +114,8 @@ CATEGORIES: tuple[str, ...] = get_args(Category)
 _SQLITE_BUSY_MS = 30_000
 _CACHE_SIZE = 8
 _CACHE_BYTES = 256 * 2**20  # decoded segmentations kept (the most recent one always is)
-
-
-def _nbytes(seg: Segmentation) -> int:
-    """What a decoded segmentation's arrays weigh (grid, raster, leaves, tree)."""
-    tree = seg.tree
-    leaves = seg.leaves
-    arrays: list[NDArray[Any]] = [seg.grid.cells, seg.label_raster, seg.leaf_labels, leaves.row, leaves.col,
-                                  leaves.size]
-    if tree is not None:
-        arrays += [v for f in dataclasses.fields(tree) if isinstance(v := getattr(tree, f.name), np.ndarray)]
-    return sum(int(a.nbytes) for a in arrays)
+_ROWS_BYTES = 64 * 2**20  # stored rows kept for the jobs of the heavy reads
+_REGION_BYTES = 256  # about what a named region's names and ids weigh in memory
 
 
 class StoreError(RegionMapError):
@@ -330,71 +328,34 @@ class Labelling:
         raise RegionNotStoredError(f"map {self.map.id} has no region {region_id}; its regions are {ids}")
 
 
-def encode_segmentation(seg: Segmentation) -> bytes:
-    """The arrays of a segmentation as compressed ``npz`` bytes (the grid is stored with the map)."""
-    raster = seg.label_raster
-    small = raster.max(initial=0) < 2**16
-    arrays: dict[str, Any] = {
-        "leaves": np.stack([seg.leaves.row, seg.leaves.col, seg.leaves.size]).astype(np.int64),
-        "leaf_labels": seg.leaf_labels.astype(np.int64),
-        "label_raster": raster.astype(np.uint16 if small else np.int32),
-    }
-    if seg.tree is not None:
-        for f in dataclasses.fields(Tree):
-            value = getattr(seg.tree, f.name)
-            if value is not None:
-                arrays[f"tree_{f.name}"] = np.asarray(value)
-    buf = io.BytesIO()
-    np.savez_compressed(buf, allow_pickle=False, **arrays)
-    return buf.getvalue()
+@dataclass(frozen=True, eq=False)
+class LabellingRows:
+    """A map's current state as its rows hold it: the metadata, the segmentation's rows (compressed,
+    for a worker to decode: :mod:`service.rows`) and the regions a person named or categorised."""
+
+    map: MapInfo
+    rows: SegmentationRows
+    named: tuple[Region, ...]
+
+    def require(self, region_ids: Sequence[int]) -> tuple[int, ...]:
+        """``region_ids``, if the segmentation has each of them (:class:`RegionNotStoredError` otherwise)."""
+        known = np.isin(np.asarray(region_ids, np.int64), self.rows.region_ids)
+        for region_id, ok in zip(region_ids, known.tolist(), strict=True):
+            if not ok:
+                raise RegionNotStoredError(f"map {self.map.id} has no region {region_id}; its regions are "
+                                           f"{sorted(self.rows.region_ids.tolist())}")
+        return tuple(region_ids)
 
 
-def decode_segmentation(
-    data: bytes,
-    grid: OccupancyGrid,
-    *,
-    method: str,
-    params: dict[str, Any],
-    region_ids: Sequence[int] | NDArray[np.int64],
-) -> Segmentation:
-    """The :class:`Segmentation` that :func:`encode_segmentation` stored, with its stored region ids.
-
-    ``region_ids[k]`` is the stored id of label ``k + 1`` (the ``regions`` rows).
-    """
-    with np.load(io.BytesIO(data), allow_pickle=False) as z:
-        leaves = z["leaves"]
-        labels = z["leaf_labels"].astype(np.int64)
-        tree = None
-        if "tree_edges" in z.files:
-            kw: dict[str, Any] = {
-                f.name: z[f"tree_{f.name}"] for f in dataclasses.fields(Tree) if f"tree_{f.name}" in z.files
-            }
-            kw["n_nodes"] = int(kw["n_nodes"])
-            tree = Tree(**kw)
-        raster = z["label_raster"].astype(np.int32)
-    return Segmentation(
-        grid=grid,
-        leaves=Leaves(leaves[0], leaves[1], leaves[2]),
-        leaf_labels=labels,
-        label_raster=raster,
-        n_regions=int(labels.max()) + 1 if len(labels) else 0,
-        tree=tree,
-        method=method,
-        params=dict(params),
-        region_ids=np.asarray(region_ids, dtype=np.int64),
-    )
-
-
-def _encode_grid(grid: OccupancyGrid) -> bytes:
-    return zlib.compress(grid.cells.tobytes(), 6)
+def _grid_row(row: _Map | _MapVersion) -> GridRow:
+    # an earlier version's load warnings are not kept: only the current scan's (maps.warnings)
+    warnings = tuple(row.warnings or ()) if isinstance(row, _Map) else ()
+    return GridRow(row.cells, row.width, row.height, row.resolution,
+                   (row.origin_x, row.origin_y, row.origin_yaw), warnings)
 
 
 def _decode_grid(row: _Map | _MapVersion) -> OccupancyGrid:
-    cells = np.frombuffer(zlib.decompress(row.cells), dtype=np.int8).reshape(row.height, row.width)
-    # an earlier version's load warnings are not kept: only the current scan's (maps.warnings)
-    warnings = tuple(row.warnings or ()) if isinstance(row, _Map) else ()
-    return OccupancyGrid(cells, row.resolution, (row.origin_x, row.origin_y, row.origin_yaw),
-                         warnings=warnings)
+    return _grid_row(row).decode()
 
 
 def _sqlite_setup(engine: Engine) -> None:
@@ -487,6 +448,10 @@ class Store:
         self._cache: OrderedDict[int, Segmentation] = OrderedDict()
         self._region_cache: OrderedDict[tuple[int, int], tuple[RegionInfo, ...]] = OrderedDict()
         self._lock = threading.Lock()
+        # the rows that jobs carry to workers, by segmentation row; the named regions by (row, version)
+        self._rows: Lru = Lru(_CACHE_SIZE, max_bytes=_ROWS_BYTES, weigh=lambda rows: rows.nbytes)
+        self._named: Lru = Lru(_CACHE_SIZE, max_bytes=_ROWS_BYTES,
+                               weigh=lambda named: _REGION_BYTES * len(named))
 
     def close(self) -> None:
         self.engine.dispose()
@@ -564,6 +529,58 @@ class Store:
             seg = self._segmentation(s, row, seg_row, [r.region_id for r in regions])
             return Labelling(info, seg, regions, seg_row.id, self.key)
 
+    def labelling_rows(self, map_id: int) -> LabellingRows:
+        """A map's metadata, current segmentation's rows and named regions, read in one transaction;
+        nothing decoded (a worker decodes the rows: :func:`service.rows.decoded`)."""
+        with self._read() as s:
+            row = self._map_row(s, map_id)
+            seg_row = self._seg_row(s, row)
+            named = self._named_regions(s, seg_row.id, row.version)
+            rows = self._segmentation_rows(s, row, seg_row)
+            return LabellingRows(_map_info(row, seg_row, len(named)), rows, named)
+
+    def version_rows(self, map_id: int, number: int) -> LabellingRows:
+        """As :meth:`labelling_rows`, for the latest segmentation of version ``number`` on its own grid
+        (what :meth:`version_labelling` decodes)."""
+        with self._read() as s:
+            row = self._map_row(s, map_id)
+            version, seg_row = self._version_rows(s, row, number)
+            named = self._named_regions(s, seg_row.id, row.version)
+            info = self._version_info(row, version, seg_row, len(named))
+            return LabellingRows(info, self._segmentation_rows(s, version, seg_row), named)
+
+    def _named_regions(self, s: Session, seg_id: int, version: int) -> tuple[Region, ...]:
+        """The regions of a segmentation row that have a name or a category, at the map's ``version``."""
+        key = (seg_id, version)
+        hit = self._named.peek(key)
+        if hit is not None:
+            return cast(tuple[Region, ...], hit)
+        rows = s.execute(
+            select(_Region.region_id, _Region.label, _Region.name, _Region.category)
+            .where(_Region.segmentation_id == seg_id,
+                   (_Region.name.is_not(None)) | (_Region.category.is_not(None)))
+            .order_by(_Region.label)
+        ).all()
+        named = tuple(Region(rid, label, name, cat) for rid, label, name, cat in rows)
+        self._named.put(key, named)
+        return named
+
+    def _segmentation_rows(
+        self, s: Session, grid_row: _Map | _MapVersion, seg_row: _Segmentation
+    ) -> SegmentationRows:
+        """The rows of a segmentation and of the grid it was computed on, with its region ids by label."""
+        hit = self._rows.peek((seg_row.id,))
+        if hit is not None:
+            return cast(SegmentationRows, hit)
+        ids = s.scalars(
+            select(_Region.region_id).where(_Region.segmentation_id == seg_row.id).order_by(_Region.label)
+        ).all()
+        key = (self.key, seg_row.id, seg_row.map_version)
+        rows = SegmentationRows(key, seg_row.data, _grid_row(grid_row), seg_row.method, dict(seg_row.params),
+                                np.array(ids, np.int64))
+        self._rows.put((seg_row.id,), rows)
+        return rows
+
     def _regions(self, s: Session, seg_id: int, version: int) -> tuple[RegionInfo, ...]:
         """The regions of a segmentation row as they are at the map's ``version`` (by label).
 
@@ -611,7 +628,8 @@ class Store:
             self._cache[seg_id] = seg
             self._cache.move_to_end(seg_id)
             while len(self._cache) > 1 and (
-                len(self._cache) > _CACHE_SIZE or sum(map(_nbytes, self._cache.values())) > _CACHE_BYTES
+                len(self._cache) > _CACHE_SIZE
+                or sum(map(segmentation_nbytes, self._cache.values())) > _CACHE_BYTES
             ):
                 self._cache.popitem(last=False)
 
@@ -639,7 +657,7 @@ class Store:
                 origin_yaw=grid.origin[2],
                 source=source,
                 map_version=1,
-                cells=_encode_grid(grid),
+                cells=encode_grid(grid),
                 warnings=list(grid.warnings),
             )
             s.add(row)
@@ -814,7 +832,7 @@ class Store:
                 s, map_id, expected_version, revision=revision, next_region_id=next_region_id,
                 map_version=number, width=grid.width, height=grid.height, resolution=grid.resolution,
                 origin_x=grid.origin[0], origin_y=grid.origin[1], origin_yaw=grid.origin[2],
-                source=source, cells=_encode_grid(grid), warnings=list(grid.warnings),
+                source=source, cells=encode_grid(grid), warnings=list(grid.warnings),
             )
             version = _version_row(
                 map_id, number, grid, source, now, registration=registration, report=report
@@ -850,27 +868,35 @@ class Store:
         segmentation, on its own grid); the current version's is :meth:`labelling`'s."""
         with self._read() as s:
             row = self._map_row(s, map_id)
-            version = s.scalars(
-                select(_MapVersion).where(_MapVersion.map_id == map_id, _MapVersion.number == number)
-            ).one_or_none()
-            if version is None:
-                raise MapVersionNotStoredError(
-                    f"map {map_id} has no version {number}; its versions are 1..{row.map_version}"
-                )
-            seg_row = self._latest_segmentations(s, map_id)[number]
+            version, seg_row = self._version_rows(s, row, number)
             regions = s.scalars(
                 select(_Region).where(_Region.segmentation_id == seg_row.id).order_by(_Region.label)
             ).all()
             n_named = sum(1 for r in regions if r.name is not None or r.category is not None)
-            info = dataclasses.replace(
-                _map_info(row, seg_row, n_named),
-                revision=seg_row.revision, width=version.width, height=version.height,
-                resolution=version.resolution,
-                origin=(version.origin_x, version.origin_y, version.origin_yaw),
-                source=version.source, map_version=number,
-            )
+            info = self._version_info(row, version, seg_row, n_named)
             seg = self._version_segmentation(version, seg_row, [r.region_id for r in regions])
             return Labelling(info, seg, tuple(_region_info(r) for r in regions), seg_row.id, self.key)
+
+    def _version_rows(self, s: Session, row: _Map, number: int) -> tuple[_MapVersion, _Segmentation]:
+        """Version ``number`` of the map and its latest segmentation row."""
+        version = s.scalars(
+            select(_MapVersion).where(_MapVersion.map_id == row.id, _MapVersion.number == number)
+        ).one_or_none()
+        if version is None:
+            raise MapVersionNotStoredError(
+                f"map {row.id} has no version {number}; its versions are 1..{row.map_version}"
+            )
+        return version, self._latest_segmentations(s, row.id)[number]
+
+    @staticmethod
+    def _version_info(row: _Map, version: _MapVersion, seg_row: _Segmentation, n_named: int) -> MapInfo:
+        return dataclasses.replace(
+            _map_info(row, seg_row, n_named),
+            revision=seg_row.revision, width=version.width, height=version.height,
+            resolution=version.resolution,
+            origin=(version.origin_x, version.origin_y, version.origin_yaw),
+            source=version.source, map_version=version.number,
+        )
 
     def _version_segmentation(
         self, version: _MapVersion, seg_row: _Segmentation, region_ids: list[int]
@@ -902,7 +928,7 @@ def _version_row(
         map_id=map_id, number=number, created_at=now, width=grid.width, height=grid.height,
         resolution=grid.resolution, origin_x=grid.origin[0], origin_y=grid.origin[1],
         origin_yaw=grid.origin[2], source=source, registration=registration, report=report,
-        cells=_encode_grid(grid),
+        cells=encode_grid(grid),
     )
 
 

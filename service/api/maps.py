@@ -7,7 +7,6 @@ the map's ``version``, sent as ``ETag: "<version>"``; ``DELETE`` honours ``If-Ma
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from functools import partial
 from typing import Annotated, Any
@@ -18,13 +17,12 @@ from fastapi import Path as FastApiPath
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse
 
-import polygons
 from segmentation import ParameterError
 
 from .. import jobs
 from ..caches import PLAIN_PICTURES
-from ..errors import PictureTooLargeError, responses
-from ..formats import FORMATS, get_format, png
+from ..errors import responses
+from ..formats import FORMATS, get_format
 from ..inputs import media_type, read_job
 from ..jobs import run_segmentation
 from ..labelling import map_public, stored_map
@@ -131,18 +129,6 @@ def get_map(map_id: MapId, store: StoreDep, response: Response) -> dict[str, Any
     return map_public(info)
 
 
-def _check_picture(width: int, height: int, factor: int, limit: int) -> None:
-    """Refuse, before drawing, a picture of more than ``limit`` pixels (REGIONMAP_MAX_PICTURE_PIXELS)."""
-    if width * height * factor * factor > limit:
-        largest = math.isqrt(limit // max(width * height, 1))
-        fits = f"the largest scale that fits is {largest}" if largest >= 1 else "no scale fits"
-        raise PictureTooLargeError(
-            f"scale {factor} would draw {width} x {height} cells as {width * factor} x {height * factor} = "
-            f"{width * height * factor * factor} pixels, more than this server's limit of {limit} "
-            f"(REGIONMAP_MAX_PICTURE_PIXELS); {fits}"
-        )
-
-
 @router.get(
     "/maps/{map_id:int}/image.png",
     summary="The map picture",
@@ -165,19 +151,18 @@ async def get_image(
     picture is drawn in a worker; one of more than ``max_picture_pixels`` (GET /v1/methods) is refused.
     A new scan (``POST .../versions``) changes the grid: the plain picture is cached for good only
     when ``map_version`` names the current version."""
-    lab = await run_in_threadpool(store.labelling, map_id)
-    auto = polygons.picture_scale(lab.segmentation.grid, scale if regions else (scale or 1))
-    _check_picture(lab.map.width, lab.map.height, auto, state.settings.max_picture_pixels)
-    timeout = state.settings.request_timeout_s
+    lab = await run_in_threadpool(store.labelling_rows, map_id)
+    timeout, max_pixels = state.settings.request_timeout_s, state.settings.max_picture_pixels
     if regions:
-        draw = partial(jobs.stored_picture, scale=scale, show_labels=labels)
+        draw = partial(jobs.stored_picture, scale=scale, show_labels=labels, max_pixels=max_pixels)
         picture = await pool.run(draw, stored_map(lab), timeout_s=timeout, gone=request.is_disconnected)
         return Response(picture, media_type="image/png", headers=etag(lab.map.version))
-    key = (lab.store_key, map_id, lab.map.map_version, auto)
+    factor = scale or 1
+    key = (lab.rows.key[0], map_id, lab.map.map_version, factor)
     plain = PLAIN_PICTURES.peek(key)
     if plain is None:
-        plain = await pool.run(partial(jobs.plain_picture, scale=auto), lab.segmentation.grid,
-                               timeout_s=timeout, gone=request.is_disconnected)
+        draw_plain = partial(jobs.plain_picture, scale=factor, max_pixels=max_pixels)
+        plain = await pool.run(draw_plain, lab.rows.grid, timeout_s=timeout, gone=request.is_disconnected)
         PLAIN_PICTURES.put(key, plain)
     # a version's grid never changes and map ids are never reused
     if map_version == lab.map.map_version:
@@ -201,13 +186,11 @@ async def export_map(
     version."""
     fmt = get_format(format_name)
     options = parse_output_options(request.query_params.multi_items())
-    lab = await run_in_threadpool(store.labelling, map_id)
-    if fmt.name == png.FORMAT.name:
-        _check_picture(lab.map.width, lab.map.height, polygons.picture_scale(lab.segmentation.grid, None),
-                       state.settings.max_picture_pixels)
+    lab = await run_in_threadpool(store.labelling_rows, map_id)
     # what names the map in the exports that need a stable key (VDA 5050 mapId, IMDF UUIDs)
     key = {"map_key": f"regionmap-map-{map_id}", "map_etag": lab.map.version}
-    body = await pool.run(jobs.stored_export, stored_map(lab), fmt.name, {**options, **key},
+    export = partial(jobs.stored_export, max_pixels=state.settings.max_picture_pixels)
+    body = await pool.run(export, stored_map(lab), fmt.name, {**options, **key},
                           timeout_s=state.settings.request_timeout_s, gone=request.is_disconnected)
     filename = f"map-{map_id}-{fmt.name}{fmt.suffix}"
     return Response(body, media_type=fmt.media_type, headers={

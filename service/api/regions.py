@@ -30,7 +30,6 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-import numpy as np
 from fastapi import APIRouter, Request, Response
 from fastapi.concurrency import run_in_threadpool
 
@@ -40,7 +39,7 @@ from segmentation.errors import ParameterError
 from .. import jobs
 from ..errors import responses
 from ..jobs import GridJob
-from ..labelling import edit_report, map_meta, store_edit, stored_map
+from ..labelling import map_meta, store_edit, stored_map
 from ..maps_schemas import (
     EditPublic,
     MergeRequest,
@@ -52,7 +51,7 @@ from ..maps_schemas import (
 from ..params import parse_output_options
 from ..pool import WorkerPool
 from ..preconditions import etag, if_match
-from ..store import Labelling, Store
+from ..store import LabellingRows, Store
 from .deps import NEEDS_TOKEN, AppState, MapId, PoolDep, RegionId, StateDep, StoreDep
 
 __all__ = ["router"]
@@ -60,15 +59,6 @@ __all__ = ["router"]
 router = APIRouter(prefix="/v1", tags=["maps"])
 EditKind = Literal["merge", "split", "recut", "resegment"]
 _WRITE_ERRORS = responses(401, 403, 404, 408, 412, 413, 422, 503)
-
-
-def _stored(lab: Labelling, region_ids: list[int]) -> tuple[int, ...]:
-    """``region_ids``, if the map's current segmentation has each of them (404 otherwise)."""
-    known = {r.region_id for r in lab.regions}
-    for region_id in region_ids:
-        if region_id not in known:
-            lab.region(region_id)  # raises, naming the map's regions
-    return tuple(region_ids)
 
 
 @router.get(
@@ -85,26 +75,27 @@ async def get_regions(
     ``simplify_m``, ``convex_parts``. The ETag is the map's version (send it back as If-Match when
     naming)."""
     options = parse_output_options(request.query_params.multi_items())
-    lab = await run_in_threadpool(store.labelling, map_id)
+    lab = await run_in_threadpool(store.labelling_rows, map_id)
     body = await pool.run(jobs.stored_regions, stored_map(lab), options,
                           timeout_s=state.settings.request_timeout_s, gone=request.is_disconnected)
     return Response(body, media_type="application/geo+json", headers=etag(lab.map.version))
 
 
-async def _edit(state: AppState, pool: WorkerPool, store: Store, lab: Labelling, job: jobs.EditJob,
-                expected: int, request: Request) -> dict[str, Any]:
-    """Run ``job`` in a worker; a dry run's report, or the stored edit's (both built off the event loop)."""
-    edit = await pool.run(jobs.edit, job, timeout_s=state.settings.request_timeout_s,
-                          gone=request.is_disconnected)
-    state.metrics.observe_stages(edit.segmentation.timings)
+async def _edit(state: AppState, pool: WorkerPool, store: Store, lab: LabellingRows, job: jobs.EditJob,
+                expected: int, request: Request) -> Response | dict[str, Any]:
+    """Run ``job`` in a worker; a dry run's answer (its JSON built in the worker), or the stored edit's."""
+    timeout = state.settings.request_timeout_s
     if job.dry_run_meta is not None:
-        return await run_in_threadpool(edit_report, edit)
+        body = await pool.run(jobs.dry_run, job, timeout_s=timeout, gone=request.is_disconnected)
+        return Response(body, media_type="application/json")
+    edit = await pool.run(jobs.edit, job, timeout_s=timeout, gone=request.is_disconnected)
+    state.metrics.observe_stages(edit.segmentation.timings)
     reason = "resegment" if job.kind == "recut" else job.kind
     return await run_in_threadpool(store_edit, store, lab, edit, reason=reason, expected=expected)
 
 
-def _edit_job(lab: Labelling, kind: EditKind, **kw: Any) -> jobs.EditJob:
-    return jobs.EditJob(kind, lab.segmentation, lab.regions, lab.map.next_region_id, **kw)
+def _edit_job(lab: LabellingRows, kind: EditKind, **kw: Any) -> jobs.EditJob:
+    return jobs.EditJob(kind, stored_map(lab), lab.map.next_region_id, **kw)
 
 
 @router.patch(
@@ -149,21 +140,21 @@ def update_region(
 )
 async def resegment_map(
     map_id: MapId, body: ResegmentRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
-) -> dict[str, Any]:
+) -> Response | dict[str, Any]:
     """New method or parameters. Only a new ``threshold`` for the same tree method re-cuts the stored
     tree (fast: the page's slider); anything else segments the stored grid again. Each name moves to the
     new region that overlaps its old region most, if that overlap is more than half of either; the
     answer lists the names kept, moved and dropped. ``dry_run`` stores nothing and answers the regions
     too (query: ``frame``, ``simplify_m``, ``convex_parts``)."""
     options = parse_output_options(request.query_params.multi_items())
-    lab = await run_in_threadpool(store.labelling, map_id)
+    lab = await run_in_threadpool(store.labelling_rows, map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
-    old = lab.segmentation
+    old = lab.rows
     spec = get_method(body.method or old.method)
     same_method = spec.name == get_method(old.method).name  # a stored map may carry a method's alias
     keep = {k: v for k, v in old.params.items() if k in {p.name for p in spec.params}} if same_method else {}
     params = spec.resolve({**keep, **body.params})
-    recut = (same_method and old.tree is not None
+    recut = (same_method and old.has_tree
              and {k for k in params if params[k] != keep.get(k)} <= {"threshold"})
     meta = map_meta(lab) if body.dry_run else None
     if recut:
@@ -184,23 +175,13 @@ async def resegment_map(
 )
 async def merge(
     map_id: MapId, body: MergeRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
-) -> dict[str, Any]:
+) -> Response | dict[str, Any]:
     """Join two or more regions into one (at most ``max_merge_regions`` ids, GET /v1/methods); of their
     names, the one of the largest region stays."""
-    lab = await run_in_threadpool(store.labelling, map_id)
+    lab = await run_in_threadpool(store.labelling_rows, map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
-    ids = _stored(lab, body.regions)
+    ids = lab.require(body.regions)
     return await _edit(state, pool, store, lab, _edit_job(lab, "merge", region_ids=ids), expected, request)
-
-
-def _line_in_map(lab: Labelling, body: SplitRequest) -> np.ndarray:
-    """The request's line in map-frame metres (pixel coordinates: u right, v down from the top-left)."""
-    assert body.line is not None
-    xy = np.array([c[:2] for c in body.line.coordinates], dtype=np.float64)
-    if body.frame == "pixel":
-        grid = lab.segmentation.grid
-        xy = grid.grid_to_map(np.stack([xy[:, 0], grid.height - xy[:, 1]], axis=1))
-    return xy
 
 
 @router.post(
@@ -213,16 +194,16 @@ def _line_in_map(lab: Labelling, body: SplitRequest) -> np.ndarray:
 )
 async def split(
     map_id: MapId, body: SplitRequest, request: Request, state: StateDep, pool: PoolDep, store: StoreDep
-) -> dict[str, Any]:
+) -> Response | dict[str, Any]:
     """Split one region: along a drawn ``line`` (a GeoJSON LineString), or along the tree it was cut
     from, in two at its weakest link or at a given ``threshold``. Its name goes to the larger part."""
     if body.line is not None and body.threshold is not None:
         raise ParameterError("give either a line or a threshold to split along, not both")
-    lab = await run_in_threadpool(store.labelling, map_id)
+    lab = await run_in_threadpool(store.labelling_rows, map_id)
     expected = if_match(request, lab.map, required=False) or lab.map.version  # what was computed on
     line = None
     if body.line is not None:
-        line = tuple((float(x), float(y)) for x, y in _line_in_map(lab, body).tolist())
-    job = _edit_job(lab, "split", region_ids=_stored(lab, [body.region]), threshold=body.threshold,
-                    min_region_m2=body.min_region_m2, line_xy_m=line)
+        line = tuple((float(c[0]), float(c[1])) for c in body.line.coordinates)
+    job = _edit_job(lab, "split", region_ids=lab.require([body.region]), threshold=body.threshold,
+                    min_region_m2=body.min_region_m2, line=line, frame=body.frame)
     return await _edit(state, pool, store, lab, job, expected, request)

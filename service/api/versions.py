@@ -163,7 +163,7 @@ async def get_version_regions(
     """As ``GET /v1/maps/{id}/regions``, for the version's latest segmentation on its own grid (its
     own map frame): the names as they stood when that version was current. Built in a worker."""
     options = parse_output_options(request.query_params.multi_items())
-    lab = await run_in_threadpool(store.version_labelling, map_id, number)
+    lab = await run_in_threadpool(store.version_rows, map_id, number)
     stored = stored_map(lab)
     stored = dataclasses.replace(stored, meta={**stored.meta, "map_version": number})
     body = await pool.run(jobs.stored_regions, stored, options, timeout_s=state.settings.request_timeout_s,

@@ -20,7 +20,8 @@ from alembic.runtime.migration import MigrationContext
 
 from segmentation import Segmentation, load_map, segment
 from service import cli, schema
-from service.store import MapNotStoredError, Store, _encode_grid, encode_segmentation, make_engine, metadata
+from service.rows import encode_grid
+from service.store import MapNotStoredError, Store, encode_segmentation, make_engine, metadata
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "sample_maps"
@@ -56,7 +57,7 @@ def _store_named_map_at_first_revision(engine: sa.Engine, seg: Segmentation, nam
             name=name, robot_id="r1", created_at=now, updated_at=now, version=1, revision=1,
             next_region_id=seg.n_regions + 1, width=grid.width, height=grid.height,
             resolution=grid.resolution, origin_x=grid.origin[0], origin_y=grid.origin[1],
-            origin_yaw=grid.origin[2], source="application/yaml", cells=_encode_grid(grid),
+            origin_yaw=grid.origin[2], source="application/yaml", cells=encode_grid(grid),
         )).inserted_primary_key[0]
         seg_id = conn.execute(segs.insert().values(
             map_id=map_id, revision=1, reason="upload", method=seg.method, params=dict(seg.params),
