@@ -14,7 +14,8 @@ database gets, from ``--concurrency`` clients at once, each of: the picture
 cache miss) and a slider dry run (a re-cut at a new threshold). A prober GETs
 /healthz every 50 ms during every request. Reported: each read's latency (best and
 worst request), its statuses (0: no answer within ``--timeout-s``), and /healthz
-p50/p95/p99 over the whole run. Needs httpx.
+p50/p95/p99 over the whole run, printed as a Markdown table (:func:`format_report`) to
+paste into a note; ``--json`` also writes the figures. Needs httpx.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import numpy as np
 
 from .loadtest import Server, _ms
 
-__all__ = ["build_grid", "store_map", "main"]
+__all__ = ["build_grid", "store_map", "run", "format_report", "main"]
 
 ROOM_CELLS = 16  # a room's pitch: 15 free cells and one wall cell
 PROBE_PERIOD_S = 0.05
@@ -122,10 +123,22 @@ async def _round(url: str, map_id: int, concurrency: int, offset: int, health: l
     return out
 
 
+def _map_figures(database_url: str, map_id: int) -> dict[str, int]:
+    from service.store import Store
+
+    store = Store(database_url)
+    try:
+        info = store.get_map(map_id)
+    finally:
+        store.close()
+    return {"n_regions": info.n_regions, "width": info.width, "height": info.height}
+
+
 def run(database_url: str, map_id: int, *, concurrency: int, rounds: int, workers: int,
-        timeout_s: float = 600.0) -> dict[str, Any]:
+        timeout_s: float = 600.0, request_timeout_s: float | None = None) -> dict[str, Any]:
     """Start a server on the database and time the heavy reads; the report."""
-    server = Server(workers=workers, database_url=database_url)
+    figures = _map_figures(database_url, map_id)
+    server = Server(workers=workers, database_url=database_url, timeout_s=request_timeout_s)
     try:
         server.wait_ready(timeout_s=180)
         health: list[float] = []
@@ -137,7 +150,8 @@ def run(database_url: str, map_id: int, *, concurrency: int, rounds: int, worker
             for name, v in got.items():
                 results.setdefault(name, []).extend(v)
         return {
-            "map_id": map_id, "concurrency": concurrency, "rounds": rounds, "workers": workers,
+            "map_id": map_id, "map": figures, "concurrency": concurrency, "rounds": rounds,
+            "workers": workers, "request_timeout_s": request_timeout_s,
             "reads": {name: {"statuses": sorted({s for s, _ in v}),
                              "best_s": round(min(t for _, t in v), 3),
                              "worst_s": round(max(t for _, t in v), 3)}
@@ -149,6 +163,33 @@ def run(database_url: str, map_id: int, *, concurrency: int, rounds: int, worker
     finally:
         server.stop()
         server.close()
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """The report as Markdown: what was loaded, each read's statuses and latency, /healthz percentiles."""
+    m = report["map"]
+    limit = report.get("request_timeout_s")
+    lines = [
+        f"Heavy reads of map {report['map_id']}: {m['n_regions']:,} regions on a "
+        f"{m['width']} x {m['height']} grid; {report['concurrency']} clients at once per read, "
+        f"{report['rounds']} round(s), {report['workers']} workers, request time limit "
+        f"{'the server default' if limit is None else f'{limit:g} s'}.",
+        "",
+        "| read | statuses | best s | worst s |",
+        "|---|---|---|---|",
+    ]
+    for name, r in report["reads"].items():
+        statuses = ", ".join(str(s) for s in r["statuses"])
+        lines.append(f"| {name} | {statuses} | {r['best_s']:.1f} | {r['worst_s']:.1f} |")
+    h = report["healthz"]
+    lines += [
+        "",
+        "| /healthz meanwhile | probes | failures | p50 ms | p95 ms | p99 ms |",
+        "|---|---|---|---|---|---|",
+        f"| every {PROBE_PERIOD_S * 1000:g} ms | {h['probes']} | {h['failures']} | {h['p50_ms']} "
+        f"| {h['p95_ms']} | {h['p99_ms']} |",
+    ]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -163,15 +204,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2, help="server worker processes (default 2)")
     parser.add_argument("--timeout-s", type=float, default=600.0,
                         help="give up on a read after this many seconds: status 0 (default 600)")
+    parser.add_argument("--request-timeout-s", type=float, default=None,
+                        help="the server's REGIONMAP_REQUEST_TIMEOUT_S (default: the server's own)")
     parser.add_argument("--json", type=Path, default=None, help="also write the report here")
     args = parser.parse_args(argv)
     map_id = store_map(args.database_url, args.side) if args.build else args.map_id
     if map_id is None:
         parser.error("give --map-id or --build")
     report = run(args.database_url, map_id, concurrency=args.concurrency, rounds=args.rounds,
-                 workers=args.workers, timeout_s=args.timeout_s)
+                 workers=args.workers, timeout_s=args.timeout_s, request_timeout_s=args.request_timeout_s)
     log_tail = report.pop("server_log_tail")
-    print(json.dumps(report, indent=1))
+    print(format_report(report))
     if args.json is not None:
         args.json.write_text(json.dumps(report, indent=1))
     bad = report["healthz"]["failures"] or any(
