@@ -269,15 +269,17 @@ def edit(job: EditJob) -> Edit:
                      dry_run_meta=job.dry_run_meta, options=job.options)
 
 
-def dry_run(job: EditJob) -> bytes:
-    """A dry run's answer (``EditPublic`` as JSON bytes, nulls of its own fields left out): built here,
-    so that neither the edited segmentation nor its GeoJSON crosses back to the server."""
+def dry_run(job: EditJob) -> Answer:
+    """A dry run's answer (``EditPublic`` as JSON bytes, nulls of its own fields left out) and the
+    edit's stage timings: built here, so that neither the edited segmentation nor its GeoJSON
+    crosses back to the server."""
     from .labelling import edit_report
     from .maps_schemas import EditPublic
 
     assert job.dry_run_meta is not None
-    report = EditPublic.model_validate(edit_report(edit(job)))
-    return report.model_dump_json(exclude_none=True).encode()
+    done = edit(job)
+    report = EditPublic.model_validate(edit_report(done))
+    return Answer(report.model_dump_json(exclude_none=True).encode(), dict(done.segmentation.timings))
 
 
 def warm_up() -> bool:

@@ -38,18 +38,24 @@ from starlette.requests import ClientDisconnect
 from .errors import ComputeMemoryError, ComputeTimeoutError, QueueFullError, WorkerCrashedError
 from .jobs import warm_up
 
-__all__ = ["WorkerPool"]
+__all__ = ["WorkerPool", "WORKER_NICENESS"]
 
 log = logging.getLogger("regionmap.service")
 _POLL_S = 0.25  # how often a working request checks that its client is still there
 _PARENT_POLL_S = 1.0  # how often a worker's watchdog checks that its parent is alive
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+# Workers run below the server's CPU priority: when the maps being drawn or segmented keep every
+# core busy, the event loop (/healthz, small reads, names) still gets the CPU as soon as it wakes.
+WORKER_NICENESS = 5
 T = TypeVar("T")
 
 
 def _init_worker(parent_pid: int, limit_bytes: int, death_signal: bool = True) -> None:
-    """Worker initializer: die with the parent, and cap the address space (a huge map raises
-    MemoryError in its worker instead of taking the machine's memory)."""
+    """Worker initializer: die with the parent, yield the CPU to it (``WORKER_NICENESS``), and cap
+    the address space (a huge map raises MemoryError in its worker instead of taking the machine's
+    memory)."""
+    if hasattr(os, "nice"):
+        os.nice(WORKER_NICENESS)
     if death_signal:
         _set_parent_death_signal()
     threading.Thread(target=_watch_parent, args=(parent_pid,), name="parent-watchdog", daemon=True).start()

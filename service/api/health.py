@@ -15,8 +15,9 @@ router = APIRouter(tags=["health"])
 
 
 @router.get("/healthz", summary="Alive", response_model=HealthPublic)
-def healthz() -> dict[str, str]:
-    """200 while the process answers at all."""
+async def healthz() -> dict[str, str]:
+    """200 while the process answers at all (from the event loop itself: no thread of the pool the
+    store's reads share)."""
     return {"status": "ok"}
 
 

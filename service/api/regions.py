@@ -86,8 +86,9 @@ async def _edit(state: AppState, pool: WorkerPool, store: Store, lab: LabellingR
     """Run ``job`` in a worker; a dry run's answer (its JSON built in the worker), or the stored edit's."""
     timeout = state.settings.request_timeout_s
     if job.dry_run_meta is not None:
-        body = await pool.run(jobs.dry_run, job, timeout_s=timeout, gone=request.is_disconnected)
-        return Response(body, media_type="application/json")
+        answer = await pool.run(jobs.dry_run, job, timeout_s=timeout, gone=request.is_disconnected)
+        state.metrics.observe_stages(answer.timings)
+        return Response(answer.body, media_type="application/json")
     edit = await pool.run(jobs.edit, job, timeout_s=timeout, gone=request.is_disconnected)
     state.metrics.observe_stages(edit.segmentation.timings)
     reason = "resegment" if job.kind == "recut" else job.kind

@@ -19,7 +19,7 @@ import pytest
 from segmentation.errors import MapFormatError
 from service.errors import ComputeMemoryError, ComputeTimeoutError, QueueFullError, WorkerCrashedError
 from service.jobs import MapSource, load_grid
-from service.pool import WorkerPool
+from service.pool import WORKER_NICENESS, WorkerPool
 
 
 def with_pool(size: int, body: Callable[[WorkerPool], Awaitable[Any]], **kwargs: Any) -> Any:
@@ -38,6 +38,14 @@ def test_result_comes_from_another_process() -> None:
         return await pool.run(os.getpid, timeout_s=60)
 
     assert with_pool(1, body) != os.getpid()
+
+
+@pytest.mark.skipif(not hasattr(os, "nice"), reason="no process niceness on this platform")
+def test_workers_yield_the_cpu_to_the_server() -> None:
+    async def body(pool: WorkerPool) -> int:
+        return await pool.run(partial(os.nice, 0), timeout_s=60)
+
+    assert with_pool(1, body) == min(os.nice(0) + WORKER_NICENESS, 19)
 
 
 def test_exceptions_cross_over_and_the_worker_stays() -> None:

@@ -14,12 +14,13 @@ import numpy as np
 import pytest
 from _db import empty_database, postgres_url
 
-from segmentation import OccupancyGrid, Segmentation, load_map, segment
+from segmentation import OccupancyGrid, Segmentation, load_map, resegment, segment
 from segmentation.carryover import Region
 from service import jobs
 from service.errors import PictureTooLargeError
 from service.formats import FORMATS, geojson, get_format, png
-from service.labelling import map_meta, region_meta, region_names, stored_map
+from service.labelling import edit_report, map_meta, plan_edit, region_meta, region_names, stored_map
+from service.maps_schemas import EditPublic
 from service.params import parse_output_options
 from service.rows import DECODED, GridRow, decoded, encode_grid, segmentation_nbytes
 from service.store import Labelling, RegionNotStoredError, Store
@@ -202,3 +203,20 @@ def test_check_picture_refuses_with_the_largest_scale(width: int, height: int, f
         jobs.check_picture(width, height, factor, max_pixels=limit)
     with pytest.raises(PictureTooLargeError, match=match):
         jobs.plain_picture(_grid_row(width, height), scale=factor, max_pixels=limit)
+
+
+def test_a_dry_run_from_rows_answers_the_report_of_the_decoded_edit(store: Store, seg: Segmentation) -> None:
+    map_id = _named_map(store, seg)
+    rows, lab = store.labelling_rows(map_id), store.labelling(map_id)
+    options = parse_output_options([("frame", "pixel")])
+    job = jobs.EditJob("recut", stored_map(rows), rows.map.next_region_id, threshold=0.9,
+                       dry_run_meta=map_meta(rows), options=options)
+    answer = jobs.dry_run(job)
+    new = resegment(lab.segmentation, threshold=0.9)
+    want = edit_report(plan_edit(lab.segmentation, [r.as_region() for r in lab.regions], new,
+                                 next_region_id=lab.map.next_region_id, dry_run_meta=map_meta(lab),
+                                 options=options))
+    got = json.loads(answer.body)
+    assert "map" not in got  # null for a dry run: left out, as the route's response model does
+    assert got == json.loads(EditPublic.model_validate(want).model_dump_json(exclude_none=True))
+    assert got["regions"]["regionmap"]["dry_run"] is True and answer.timings
