@@ -2,6 +2,8 @@
 # Put the secrets in deploy/.env (never in git):
 #   REGIONMAP_DB_PASSWORD=<a long random string>
 #   REGIONMAP_API_TOKEN=<16+ characters; leave empty for no token>
+#   REGIONMAP_ALLOWED_HOSTS=<the name(s) your TLS proxy serves, e.g. maps.example.org; empty: only
+#     localhost, 127.0.0.1 and [::1], i.e. a browser on this host>
 # `db-upgrade` runs `regionmap db upgrade` before regionmap starts, so `docker compose up -d --build`
 # after pulling a new version upgrades the schema first.
 name: regionmap
@@ -13,6 +15,7 @@ x-regionmap: &regionmap
   environment:
     REGIONMAP_DATABASE_URL: postgresql+psycopg://regionmap:${REGIONMAP_DB_PASSWORD:?set REGIONMAP_DB_PASSWORD in deploy/.env}@postgres:5432/regionmap
     REGIONMAP_API_TOKEN: ${REGIONMAP_API_TOKEN:-}
+    REGIONMAP_ALLOWED_HOSTS: ${REGIONMAP_ALLOWED_HOSTS:-}
     REGIONMAP_WORKERS: "2"
     REGIONMAP_WORKER_MEMORY_MB: "3072"
     REGIONMAP_LOG_FORMAT: json

@@ -9,10 +9,12 @@ from fastapi import FastAPI
 
 from .api import api_routes, install_routes
 from .api.deps import AppState, LazyStore
+from .api.health import PROBE_PATHS
 from .errors import install_error_handlers
 from .middleware import BodyLimitMiddleware, RouteGuardMiddleware
 from .observe import ObserveMiddleware
 from .pool import WorkerPool
+from .security import AllowedHostsMiddleware, SecurityHeadersMiddleware
 from .settings import Settings
 from .store import DEFAULT_DATABASE_URL
 
@@ -56,13 +58,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             state.store.close()
 
     app = FastAPI(title="regionmap", version="0.1.0", description=DESCRIPTION, lifespan=lifespan,
-                  docs_url="/docs", redoc_url=None)
+                  docs_url=None, redoc_url=None)  # /docs is served by install_routes, offline
     app.state.regionmap = state
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes,
                        timeout_s=settings.body_timeout_s)
     # outside the body limit: a request without the token gets 401 whatever its Content-Length
     app.add_middleware(RouteGuardMiddleware, routes=api_routes(), json_max_bytes=settings.max_json_body_bytes,
                        timeout_s=settings.body_timeout_s)
+    # a Host that is not this server's is refused before the token or the origin is looked at
+    app.add_middleware(AllowedHostsMiddleware, allowed_hosts=settings.host_patterns(),
+                       exempt_paths=PROBE_PATHS)
+    # outside the guards, so that their refusals carry the headers too
+    app.add_middleware(SecurityHeadersMiddleware)
     # added last, so it is the outermost: it sees (and counts) the body limit's early answers too
     app.add_middleware(ObserveMiddleware, metrics=state.metrics, access_log=settings.log_format == "json")
     install_error_handlers(app)

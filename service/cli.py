@@ -262,6 +262,17 @@ def _prepare_database(settings: Any) -> None:
         engine.dispose()
 
 
+def hosts_note(settings: Any) -> str | None:
+    """What ``serve`` tells an operator who listens on every interface with the default Host names."""
+    from .settings import LOOPBACK_HOSTS, WILDCARD_BINDS
+
+    if settings.allowed_hosts is not None or settings.host.strip() not in WILDCARD_BINDS:
+        return None
+    return (f"listening on every interface ({settings.host}) but answering only the Host names "
+            f"{', '.join(LOOPBACK_HOSTS)}; set REGIONMAP_ALLOWED_HOSTS to the names clients use "
+            "(README, Deployment)")
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     import dataclasses
 
@@ -279,6 +290,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     except SettingsError as err:
         raise CliError(str(err)) from err
     _prepare_database(settings)
+    note = hosts_note(settings)
+    if note:
+        print(f"regionmap: {note}", file=sys.stderr, flush=True)
     if args.sample:
         import threading
 

@@ -54,6 +54,7 @@ __all__ = [
     "PreconditionRequiredError",
     "OutsideMapError",
     "CrossOriginError",
+    "HostNotAllowedError",
     "ERRORS",
     "responses",
     "error_status",
@@ -116,6 +117,10 @@ class CrossOriginError(ServiceError, PermissionError):
     """A state-changing request sent by a browser from a page of another site (CSRF)."""
 
 
+class HostNotAllowedError(ServiceError, ValueError):
+    """The request's ``Host`` is not a name this server answers (``REGIONMAP_ALLOWED_HOSTS``)."""
+
+
 class PreconditionRequiredError(ServiceError, ValueError):
     """A write that must say which version it is based on (``If-Match``) does not."""
 
@@ -140,6 +145,7 @@ ERRORS: tuple[tuple[type[BaseException], int, str, str], ...] = (
     (UnauthorizedError, 401, "unauthorized", "the API token is missing (only when the server has one)"),
     (ForbiddenError, 403, "forbidden", "the API token is wrong"),
     (CrossOriginError, 403, "cross_origin", "a state-changing request from a page of another site"),
+    (HostNotAllowedError, 400, "host_not_allowed", "a Host header that names no host this server answers"),
     (PreconditionRequiredError, 428, "precondition_required", "If-Match is missing (send the ETag, or *)"),
     (MapNotStoredError, 404, "map_not_found", "no such map"),
     (MapVersionNotStoredError, 404, "version_not_found", "no such version of the map"),

@@ -7,18 +7,23 @@ Nothing here runs at import time; :func:`service.app.create_app` calls
 
 from __future__ import annotations
 
+import ipaddress
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
 from .logs import LOG_FORMATS
 
-__all__ = ["PREFIX", "MAX_MERGE_REGIONS", "Settings", "SettingsError"]
+__all__ = ["PREFIX", "MAX_MERGE_REGIONS", "LOOPBACK_HOSTS", "WILDCARD_BINDS", "Settings", "SettingsError"]
 
 PREFIX = "REGIONMAP_"
 MAX_MERGE_REGIONS = 10_000  # ids in one merge request (the JSON body limit is sized for it)
+# the Host names every server answers: only this machine's own browser sends them
+LOOPBACK_HOSTS = ("localhost", "127.0.0.1", "[::1]")
+WILDCARD_BINDS = frozenset({"0.0.0.0", "::", ""})  # listen addresses that name no host
 
 
 class SettingsError(ValueError):
@@ -33,6 +38,13 @@ class Settings:
     ----------
     host, port : str, int
         Where ``regionmap serve`` listens (127.0.0.1:8000; use 0.0.0.0 in a container).
+    allowed_hosts : str or None
+        Comma-separated ``Host`` names the server answers (``maps.example.org``,
+        ``*.example.org`` for its subdomains, ``10.0.0.5``, ``[::1]``; ``*`` for any);
+        other names get 400 ``host_not_allowed``, so a page whose own name was
+        re-pointed at this server (DNS rebinding) cannot use it. None:
+        :data:`LOOPBACK_HOSTS` and ``host`` when that names one address (not
+        0.0.0.0 or ::). The probes ``/healthz`` and ``/readyz`` answer any name.
     max_body_bytes : int
         Largest request body; larger bodies get 413, counted while streaming.
     max_pixels : int
@@ -79,6 +91,7 @@ class Settings:
 
     host: str = "127.0.0.1"
     port: int = 8000
+    allowed_hosts: str | None = None
     max_body_bytes: int = 64 * 1024 * 1024
     max_pixels: int = 40_000_000
     max_leaves: int = 2_000_000
@@ -114,6 +127,8 @@ class Settings:
             raise SettingsError(f"{PREFIX}HOST must be a host name or address, got {self.host!r}")
         if self.database_url is not None:
             _check_database_url(self.database_url)
+        if self.allowed_hosts is not None:
+            _host_patterns(self.allowed_hosts)
         if self.log_format not in LOG_FORMATS:
             raise SettingsError(
                 f"{PREFIX}LOG_FORMAT must be one of {list(LOG_FORMATS)}, got {self.log_format!r}"
@@ -140,6 +155,15 @@ class Settings:
         for name, text in given.items():
             values[name] = _parse(name, known[name].type, text)
         return cls(**values)
+
+    def host_patterns(self) -> tuple[str, ...]:
+        """The ``Host`` names this server answers, as Starlette's ``TrustedHostMiddleware`` takes them
+        (lower case, IPv6 addresses in brackets, ``*.`` for subdomains, ``*`` for any)."""
+        if self.allowed_hosts is not None:
+            return _host_patterns(self.allowed_hosts)
+        if self.host.strip() in WILDCARD_BINDS:
+            return LOOPBACK_HOSTS
+        return tuple(dict.fromkeys([*LOOPBACK_HOSTS, _host_pattern(self.host.strip().lower())]))
 
     def limits(self) -> dict[str, Any]:
         """The limits a client may see (GET /v1/methods): no host, database or token."""
@@ -189,6 +213,38 @@ def _check_seconds(name: str, value: Any) -> None:
 def _check_int(name: str, value: Any, low: int, high: int) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
         raise SettingsError(f"{PREFIX}{name.upper()} must be an integer in [{low}, {high}], got {value!r}")
+
+
+_HOST_NAME = re.compile(r"(\*\.)?[a-z0-9_-]+(\.[a-z0-9_-]+)*")
+_ALLOWED_HOSTS_FORM = (f"{PREFIX}ALLOWED_HOSTS takes comma-separated host names or addresses without scheme "
+                       "or port (maps.example.org, *.example.org, 10.0.0.5, [::1]), or * for any")
+
+
+def _ipv6(name: str) -> str | None:
+    """``name`` (bare or in brackets) as a Host header carries an IPv6 address, if it is one."""
+    try:
+        return f"[{ipaddress.IPv6Address(name.removeprefix('[').removesuffix(']'))}]"
+    except ValueError:
+        return None
+
+
+def _host_pattern(name: str) -> str:
+    """``name`` as a ``Host`` header carries it: an IPv6 address in brackets, anything else as it is."""
+    return _ipv6(name) or name
+
+
+def _host_patterns(text: str) -> tuple[str, ...]:
+    """The entries of ``REGIONMAP_ALLOWED_HOSTS``, checked and in :meth:`Settings.host_patterns` form."""
+    names = [n.strip().lower() for n in text.split(",")]
+    if "*" in names:
+        return ("*",)
+    out = []
+    for name in names:
+        pattern = _ipv6(name)
+        if pattern is None and not _HOST_NAME.fullmatch(name):
+            raise SettingsError(f"{_ALLOWED_HOSTS_FORM}; got {name!r} in {text!r}")
+        out.append(pattern or name)
+    return tuple(dict.fromkeys(out))
 
 
 def _check_database_url(url: str) -> None:

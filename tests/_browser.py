@@ -1,4 +1,9 @@
-"""Headless Chromium for the page tests (not a test module): Debian's chromium driven by Playwright."""
+"""Headless Chromium for the page tests (not a test module): Debian's chromium driven by Playwright.
+
+The pages' Content-Security-Policy allows no ``eval``: give ``wait_for_function`` an arrow function
+(``"() => ..."``), which Playwright compiles once; a bare expression is compiled again on every
+poll, and the page refuses that.
+"""
 
 from __future__ import annotations
 
@@ -47,6 +52,13 @@ def chromium() -> Iterator[Any]:
             yield b
         finally:
             b.close()
+
+
+def watch_policy(pg: Any) -> list[str]:
+    """The Content-Security-Policy violations the page's console reports from now on (Chromium logs each)."""
+    seen: list[str] = []
+    pg.on("console", lambda m: seen.append(m.text) if "Content Security Policy" in m.text else None)
+    return seen
 
 
 def idle(pg: Any) -> None:

@@ -61,6 +61,19 @@ spec:
             - configMapRef:
                 name: regionmap
           env:
+            # the Host names the pods answer (README, "Deployment"): the pod's own address (Prometheus
+            # scrapes it) and the Service's names; add the name an Ingress or load balancer serves. The
+            # probes (/healthz, /readyz) answer any Host. POD_IP and POD_NAMESPACE are not settings.
+            - name: POD_IP
+              valueFrom:
+                fieldRef:
+                  fieldPath: status.podIP
+            - name: POD_NAMESPACE
+              valueFrom:
+                fieldRef:
+                  fieldPath: metadata.namespace
+            - name: REGIONMAP_ALLOWED_HOSTS
+              value: "$(POD_IP),regionmap,regionmap.$(POD_NAMESPACE),regionmap.$(POD_NAMESPACE).svc,regionmap.$(POD_NAMESPACE).svc.cluster.local"
             - name: REGIONMAP_DATABASE_URL
               valueFrom:
                 secretKeyRef:

@@ -9,18 +9,20 @@ from ..metrics import CONTENT_TYPE as METRICS_CONTENT_TYPE
 from ..schemas import HealthPublic, ReadyPublic
 from .deps import StateDep
 
-__all__ = ["router"]
+__all__ = ["router", "PROBE_PATHS"]
 
 router = APIRouter(tags=["health"])
+HEALTHZ, READYZ = "/healthz", "/readyz"
+PROBE_PATHS = (HEALTHZ, READYZ)  # what orchestrators probe by the pod's address: any Host is answered
 
 
-@router.get("/healthz", summary="Alive", response_model=HealthPublic)
+@router.get(HEALTHZ, summary="Alive", response_model=HealthPublic)
 def healthz() -> dict[str, str]:
     """200 while the process answers at all."""
     return {"status": "ok"}
 
 
-@router.get("/readyz", summary="Ready", response_model=ReadyPublic,
+@router.get(READYZ, summary="Ready", response_model=ReadyPublic,
             responses={503: {"model": ReadyPublic, "description": "worker processes still starting"}})
 def readyz(state: StateDep) -> JSONResponse:
     """200 once the worker processes have started; 503 before."""

@@ -42,6 +42,7 @@ class StoredCase:
     pieces: tuple[bytes, ...] | None = None
     pause_s: float = 0.0
     settings: Mapping[str, Any] = field(default_factory=dict)
+    answer_headers: Mapping[str, str] = field(default_factory=dict)  # header: text its value must contain
 
 
 def _json(doc: Any) -> bytes:
@@ -123,6 +124,56 @@ STORED_CASES: tuple[StoredCase, ...] = (
                "/v1/maps/{map}", 403, "cross_origin", headers={"origin": "null", "host": "127.0.0.1:8000"}),
     StoredCase("csrf_get_cross_site_ok", "a cross-site GET reads (no state changes)", "GET", "/v1/maps/{map}",
                200, headers={"origin": "http://evil.example", "sec-fetch-site": "cross-site"}),
+    StoredCase("csrf_form_other_port", "the form of a page on another port of this machine: same-site, so "
+               "only its Origin tells (what Chromium sends)", "POST", "/v1/maps", 403, "cross_origin",
+               ("http://127.0.0.1:8001",),
+               headers={"content-type": "multipart/form-data; boundary=x", "origin": "http://127.0.0.1:8001",
+                        "sec-fetch-site": "same-site", "sec-fetch-mode": "navigate"}, body=b"--x--\r\n"),
+    # --- the Host names the server answers (DNS rebinding) ---------------------------------------
+    StoredCase("host_rebound_read", "a page whose name was re-pointed at the server reads a map", "GET",
+               "/v1/maps/{map}", 400, "host_not_allowed", ("'rebound.attacker.example:8000'",
+                                                          "REGIONMAP_ALLOWED_HOSTS"),
+               headers={"host": "rebound.attacker.example:8000"},
+               answer_headers={"content-security-policy": "default-src 'none'"}),
+    StoredCase("host_rebound_upload",
+               "... and stores a map (same-origin for the browser: no CSRF check helps)", "POST", "/v1/maps",
+               400, "host_not_allowed",
+               headers={"host": "rebound.attacker.example:8000", "content-type": "image/png",
+                        "origin": "http://rebound.attacker.example:8000", "sec-fetch-site": "same-origin"},
+               body=MAP_PNG),
+    StoredCase("host_rebound_delete", "... and deletes one", "DELETE", "/v1/maps/{map}", 400,
+               "host_not_allowed", headers={"host": "rebound.attacker.example", "if-match": "*"}),
+    StoredCase("host_loopback_name", "Host localhost (no port) is this machine", "GET", "/v1/maps/{map}", 200,
+               headers={"host": "localhost"}),
+    StoredCase("host_loopback_v6", "Host [::1]:8000 is this machine", "GET", "/v1/maps/{map}", 200,
+               headers={"host": "[::1]:8000"}),
+    StoredCase("host_not_a_host", "Host '127.0.0.1:port' does not parse", "GET", "/v1/maps/{map}", 400,
+               "host_not_allowed", headers={"host": "127.0.0.1:port"}),
+    StoredCase("host_probe_pod_address", "a kubelet probes /healthz by the pod's address", "GET", "/healthz",
+               200, headers={"host": "10.1.2.3:8000"}),
+    StoredCase("host_ready_probe_pod_address", "... and /readyz", "GET", "/readyz", 200,
+               headers={"host": "10.1.2.3:8000"}),
+    StoredCase("host_metrics_pod_address", "/metrics by the pod's address: not a probe, needs the setting",
+               "GET", "/metrics", 400, "host_not_allowed", headers={"host": "10.1.2.3:8000"}),
+    StoredCase("host_configured", "the name an ingress serves, once configured", "GET", "/v1/maps/{map}", 200,
+               headers={"host": "maps.example.org"}, settings={"allowed_hosts": "maps.example.org,10.1.2.3"}),
+    StoredCase("host_configured_replaces_default", "a configured list replaces the loopback names", "GET",
+               "/v1/maps/{map}", 400, "host_not_allowed", settings={"allowed_hosts": "maps.example.org"}),
+    # --- security headers of the page, its files and the API docs ---------------------------------
+    StoredCase("page_headers", "GET /: a policy, no framing, no sniffing, no referrer", "GET", "/", 200,
+               answer_headers={"content-security-policy": "script-src 'self'", "x-frame-options": "DENY",
+                               "x-content-type-options": "nosniff", "referrer-policy": "no-referrer"}),
+    StoredCase("page_script_headers", "the page's script", "GET", "/static/app.js", 200,
+               answer_headers={"content-security-policy": "frame-ancestors 'none'",
+                               "x-content-type-options": "nosniff"}),
+    StoredCase("docs_headers", "GET /docs under the same policy", "GET", "/docs", 200,
+               answer_headers={"content-security-policy": "script-src 'self'", "x-frame-options": "DENY"}),
+    StoredCase("docs_bundle_local", "Swagger UI's bundle from the installed package", "GET",
+               "/docs/assets/swagger-ui-bundle.js", 200,
+               answer_headers={"content-type": "javascript", "x-content-type-options": "nosniff"}),
+    StoredCase("map_picture_headers", "a stored map's picture is not sniffed", "GET",
+               "/v1/maps/{map}/image.png", 200,
+               answer_headers={"content-type": "image/png", "x-content-type-options": "nosniff"}),
     # --- every id and number bounded --------------------------------------------------------------
     StoredCase("if_match_unicode_digit_delete", "If-Match: \"\\xb9\" (isdigit() but not int()) on DELETE",
                "DELETE", "/v1/maps/{map}", 412, "version_mismatch", headers={"if-match": b'"\xb9"'}),

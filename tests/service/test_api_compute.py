@@ -96,7 +96,8 @@ def ready(client: TestClient) -> TestClient:
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app(Settings(**LIMITS)), raise_server_exceptions=False) as c:
+    with TestClient(create_app(Settings(**LIMITS)), raise_server_exceptions=False,
+                    base_url="http://127.0.0.1") as c:
         yield ready(c)
         c.app.state.regionmap.store.close()
 
@@ -427,14 +428,15 @@ def test_too_many_pixels_is_413_from_the_header(client: TestClient) -> None:
 
 
 def test_too_many_leaves_is_413_compute_limit() -> None:
-    with TestClient(create_app(Settings(max_leaves=50, workers=1))) as c:
+    with TestClient(create_app(Settings(max_leaves=50, workers=1)), base_url="http://127.0.0.1") as c:
         body = assert_error(c.post("/v1/segment", files=form()), 413, "compute_limit", "50")
         assert "min_cell_m" in body["detail"] or "leaves" in body["detail"]
         c.app.state.regionmap.store.close()
 
 
 def test_time_limit_is_503_and_the_worker_is_replaced() -> None:
-    with TestClient(create_app(Settings(request_timeout_s=0.001, workers=1))) as c:
+    app = create_app(Settings(request_timeout_s=0.001, workers=1))
+    with TestClient(app, base_url="http://127.0.0.1") as c:
         r = c.post("/v1/segment", files=form())
         assert_error(r, 503, "timeout", "time limit")
         assert r.headers["retry-after"]
@@ -490,7 +492,7 @@ def test_health_and_readiness(client: TestClient) -> None:
 
 def test_not_ready_before_the_workers_start() -> None:
     app = create_app(Settings(workers=1))
-    c = TestClient(app)  # no lifespan: no workers
+    c = TestClient(app, base_url="http://127.0.0.1")  # no lifespan: no workers
     assert c.get("/readyz").status_code == 503
     assert_error(c.post("/v1/segment", files=form()), 503, "timeout", "starting")
 
@@ -519,7 +521,7 @@ def test_error_table_shapes_service_errors() -> None:
 
 def test_api_token_guards_the_computing_routes() -> None:
     token = "s3cret-token-of-some-length"
-    with TestClient(create_app(Settings(api_token=token, workers=1))) as c:
+    with TestClient(create_app(Settings(api_token=token, workers=1)), base_url="http://127.0.0.1") as c:
         assert_error(c.post("/v1/segment", files=form("island")), 401, "unauthorized", "Bearer")
         r = c.post("/v1/segment", files=form("island"), headers={"authorization": "Bearer wrong"})
         assert_error(r, 403, "forbidden")

@@ -28,7 +28,7 @@ TOKEN = "s3cret-token-for-tests"
 
 
 def _client(db: Path, **settings: Any) -> TestClient:
-    return TestClient(create_app(Settings(database_url=f"sqlite:///{db}", workers=1, **settings)))
+    return TestClient(create_app(Settings(database_url=f"sqlite:///{db}", workers=1, **settings)), base_url="http://127.0.0.1")
 
 
 @pytest.fixture(scope="module")

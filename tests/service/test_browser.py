@@ -16,7 +16,7 @@ from typing import Any
 import httpx
 import numpy as np
 import pytest
-from _browser import TIMEOUT_MS, chromium, click_region, idle
+from _browser import TIMEOUT_MS, chromium, click_region, idle, watch_policy
 from _server import ROOT, ServerProcess
 
 from segmentation import load_map
@@ -49,11 +49,13 @@ def page(browser: Any, server: ServerProcess) -> Iterator[Any]:
     pg.set_default_timeout(TIMEOUT_MS)
     errors: list[str] = []
     pg.on("pageerror", lambda e: errors.append(str(e)))
+    violations = watch_policy(pg)
     pg.goto(server.url + "/")
     pg.wait_for_selector("body[data-started='1']")
     yield pg
     ctx.close()
     assert errors == [], f"JavaScript errors on the page: {errors}"
+    assert violations == [], f"the page broke its Content-Security-Policy: {violations}"
 
 
 def _upload(pg: Any, name: str, label: str) -> None:
@@ -61,7 +63,7 @@ def _upload(pg: Any, name: str, label: str) -> None:
     pg.set_input_files("#upload-file", [str(SAMPLES / f"{name}.yaml"), str(SAMPLES / f"{name}.pgm")])
     pg.fill("#upload-name", label)
     pg.click("#upload-button")
-    pg.wait_for_function("document.getElementById('status').textContent.startsWith('Stored')")
+    pg.wait_for_function("() => document.getElementById('status').textContent.startsWith('Stored')")
     idle(pg)
 
 
@@ -87,13 +89,13 @@ def test_upload_name_reload(page: Any, server: ServerProcess) -> None:
     page.fill("#name-input", "Kitchen")
     page.select_option("#category-select", "kitchen")
     page.click("#save-button")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Saved')")
     assert page.text_content("#named-count") == "1"
     OUT.mkdir(exist_ok=True)
     page.screenshot(path=str(OUT / "browser-named.png"))
     page.reload()
     page.wait_for_selector("body[data-started='1']")
-    page.wait_for_function("document.querySelectorAll('#regions-layer .region').length === 9")
+    page.wait_for_function("() => document.querySelectorAll('#regions-layer .region').length === 9")
     labels = page.locator(f"#labels-layer text[data-region-id='{rid}']")
     assert labels.text_content() == "Kitchen"
     assert "Kitchen" in page.text_content("#region-list")
@@ -112,10 +114,10 @@ def test_slider_recuts_and_apply_keeps_names(page: Any) -> None:
     click_region(page, rid)
     page.fill("#name-input", "Hall")
     page.click("#save-button")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Saved')")
     assert _count(page) == 9
     page.fill("#threshold", "0.1")  # a lower openness: more passages are open enough to merge across
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Preview')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Preview')")
     previewed = _count(page)
     assert previewed < 9
     assert page.is_visible("#preview-flag")
@@ -126,14 +128,15 @@ def test_slider_recuts_and_apply_keeps_names(page: Any) -> None:
     page.click("#cancel-button")
     assert _count(page) == 9
     page.fill("#threshold", "0.1")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Preview')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Preview')")
     page.click("#apply-button")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Re-segmented')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Re-segmented')")
     assert _count(page) == previewed and not page.is_visible("#preview-flag")
     assert "Hall" in page.text_content("#labels-layer")  # the name moved with its region
     page.reload()
     page.wait_for_selector("body[data-started='1']")
-    page.wait_for_function(f"document.querySelectorAll('#regions-layer .region').length === {previewed}")
+    page.wait_for_function("(n) => document.querySelectorAll('#regions-layer .region').length === n",
+                           arg=previewed)
     assert "Hall" in page.text_content("#labels-layer")
 
 
@@ -153,11 +156,11 @@ def test_merge_and_split(page: Any) -> None:
     click_region(page, room, shift=True)
     assert page.is_enabled("#merge-button")
     page.click("#merge-button")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Merged')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Merged')")
     assert _count(page) == 8
     click_region(page, corridor["id"])
     page.click("#split-button")
-    page.wait_for_function("document.getElementById('status').textContent.startsWith('Split')")
+    page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Split')")
     assert _count(page) == 9
     # a room with no narrowing (the smallest one the edits left alone) refuses to split, and says so
     plain = min((p for p in feats if p["id"] not in (corridor["id"], room)), key=lambda p: p["area_m2"])
@@ -227,7 +230,7 @@ def test_small_and_large_maps_stay_responsive(
     page.fill("#upload-name", name)
     page.click("#upload-button")
     page.wait_for_function(
-        "document.getElementById('status').textContent.startsWith('Stored')", timeout=120_000
+        "() => document.getElementById('status').textContent.startsWith('Stored')", timeout=120_000
     )
     idle(page)
     assert page.get_attribute("#map-view", "viewBox") == f"0 0 {shape[1]} {shape[0]}"
@@ -307,7 +310,8 @@ def test_a_confirmation_shows_where_the_eye_is(page: Any) -> None:
     click_region(page, rid)
     page.fill("#name-input", "Kitchen")
     page.click("#save-button")
-    page.wait_for_function(f"document.getElementById('status').textContent === 'Saved #{rid}: Kitchen.'")
+    page.wait_for_function("(text) => document.getElementById('status').textContent === text",
+                           arg=f"Saved #{rid}: Kitchen.")
     _in_view(page, "#status")
     # over the map, near its top, not below the fold of the side panel
     status = page.locator("#status").bounding_box()
@@ -386,7 +390,7 @@ def test_split_along_a_drawn_line(browser: Any, server: ServerProcess) -> None:
         pg.mouse.move((ends[0][0] + ends[1][0]) / 2, (ends[0][1] + ends[1][1]) / 2, steps=5)
         pg.mouse.move(*ends[1], steps=5)
         pg.mouse.up()
-        pg.wait_for_function("document.getElementById('status').textContent.startsWith('Split along')")
+        pg.wait_for_function("() => document.getElementById('status').textContent.startsWith('Split along')")
         idle(pg)
         assert _count(pg) == m["n_regions"]  # the two rooms again
         assert pg.locator("#draw-layer line").count() == 0
@@ -434,7 +438,7 @@ def test_a_second_version_shows_its_carried_names(browser: Any, server: ServerPr
     try:
         pg.goto(f"{server.url}/#map={map_id}")
         pg.wait_for_selector("body[data-started='1']")
-        pg.wait_for_function("document.getElementById('map-title').textContent.includes('version 2')")
+        pg.wait_for_function("() => document.getElementById('map-title').textContent.includes('version 2')")
         idle(pg)
         assert pg.get_attribute("#map-image", "width") == str(grid.width)  # the new scan's grid
         shown = {t.strip() for t in pg.locator("#labels-layer text").all_text_contents()}

@@ -269,3 +269,23 @@ def test_segment_imports_no_framework_and_no_database(args: tuple[str, ...]) -> 
     imported = _top_modules_imported(*args)
     assert "segmentation" in imported
     assert not imported & {"fastapi", "starlette", "uvicorn", "sqlalchemy", "alembic"}
+
+
+@pytest.mark.parametrize(
+    ("host", "allowed", "says"),
+    [
+        ("0.0.0.0", None, True),  # every interface, yet only the loopback names: say so at start
+        ("::", None, True),
+        ("127.0.0.1", None, False),
+        ("192.168.1.5", None, False),  # that address is answered too
+        ("0.0.0.0", "maps.example.org", False),  # configured
+    ],
+)
+def test_serve_says_which_host_names_it_answers(host: str, allowed: str | None, says: bool) -> None:
+    from service.cli import hosts_note
+    from service.settings import Settings
+
+    note = hosts_note(Settings(host=host, allowed_hosts=allowed))
+    assert (note is not None) == says
+    if note is not None:
+        assert "REGIONMAP_ALLOWED_HOSTS" in note and "localhost, 127.0.0.1, [::1]" in note

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from corpus import HOST
 from corpus.cases import CASES, LIMITS, Case, by_name
 
 from service.app import create_app
@@ -37,7 +38,7 @@ _SLOW_S = 30.0  # no case may take longer: a hang is a failure, not a wait
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app(Settings()), raise_server_exceptions=False) as c:
+    with TestClient(create_app(Settings()), raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         yield c
 
 
@@ -69,6 +70,8 @@ def _asgi_send(
     query = "&".join(f"{k}={v}" for k, v in case.params).encode()
     head = [(b"content-type", (case.content_type or "").encode())]
     head += [(k.lower().encode(), v.encode()) for k, v in (headers or {}).items()]
+    if not any(k == b"host" for k, _ in head):  # as every HTTP/1.1 client sends it
+        head.append((b"host", HOST.encode()))
 
     async def run() -> Answer:
         it = iter(chunks)
@@ -102,7 +105,7 @@ def _asgi_send(
         scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": "POST",
                  "scheme": "http", "path": case.path, "raw_path": case.path.encode(), "query_string": query,
                  "root_path": "", "headers": head, "client": ("127.0.0.1", 1234),
-                 "server": ("testserver", 80), "state": {}}
+                 "server": ("127.0.0.1", 8000), "state": {}}
         t0 = time.perf_counter()
         await app(scope, receive, send)  # type: ignore[arg-type]
         return Answer(out.get("status", 0), out.get("headers", {}), out["body"], time.perf_counter() - t0)
@@ -276,7 +279,7 @@ def test_no_case_broke_the_server(client: TestClient) -> None:
 @pytest.fixture(scope="module")
 def small_client() -> Iterator[TestClient]:
     settings = Settings(max_body_bytes=4096, max_pixels=10_000, max_leaves=100)
-    with TestClient(create_app(settings), raise_server_exceptions=False) as c:
+    with TestClient(create_app(settings), raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         yield c
 
 

@@ -19,6 +19,7 @@ from urllib.parse import urlencode
 
 import pytest
 from _db import empty_database, postgres_url
+from corpus import HOST
 from corpus.stored import MAP_PNG, MAP_QUERY, STORED_CASES, StoredCase
 
 from service.app import create_app
@@ -52,7 +53,7 @@ def app_for(database: str) -> Iterator[Any]:
         key = json.dumps(settings, sort_keys=True)
         if key not in opened:
             client = TestClient(create_app(Settings(database_url=database, workers=1, **settings)),
-                                raise_server_exceptions=False)
+                                raise_server_exceptions=False, base_url="http://127.0.0.1")
             client.__enter__()
             opened[key] = client
         return opened[key]
@@ -76,6 +77,8 @@ def send(client: TestClient, case: StoredCase, map_id: int) -> tuple[int, dict[s
                for k, v in case.headers.items()]
     if case.body is not None and "content-length" not in case.headers:
         headers.append((b"content-length", str(len(case.body)).encode()))
+    if "host" not in case.headers:  # as every HTTP/1.1 client sends it
+        headers.append((b"host", HOST.encode()))
     pieces = list(case.pieces) if case.pieces is not None else [case.body or b""]
 
     async def run() -> tuple[int, dict[str, str], bytes, float]:
@@ -109,7 +112,7 @@ def send(client: TestClient, case: StoredCase, map_id: int) -> tuple[int, dict[s
         scope = {"type": "http", "asgi": {"version": "3.0"}, "http_version": "1.1", "method": case.method,
                  "scheme": "http", "path": path, "raw_path": path.encode(),
                  "query_string": urlencode(case.params).encode(), "root_path": "", "headers": headers,
-                 "client": ("127.0.0.1", 1234), "server": ("testserver", 80), "state": {}}
+                 "client": ("127.0.0.1", 1234), "server": ("127.0.0.1", 8000), "state": {}}
         t0 = time.perf_counter()
         await client.app(scope, receive, send_)  # type: ignore[arg-type]
         return out.get("status", 0), out.get("headers", {}), out["body"], time.perf_counter() - t0
@@ -118,9 +121,21 @@ def send(client: TestClient, case: StoredCase, map_id: int) -> tuple[int, dict[s
     return client.portal.call(run)
 
 
+def _host(case: StoredCase) -> dict[str, str]:
+    """A Host header that the case's app answers."""
+    return {"host": str(case.settings.get("allowed_hosts", HOST)).split(",")[0]}
+
+
+def _stored_ids(client: TestClient, case: StoredCase) -> list[int]:
+    r = client.get("/v1/maps", params={"limit": 1000}, headers=_host(case))
+    assert r.status_code == 200, r.text
+    return sorted(m["id"] for m in r.json()["maps"])
+
+
 @pytest.mark.parametrize("case", STORED_CASES, ids=[c.name for c in STORED_CASES])
 def test_stored_case(app_for: Any, case: StoredCase) -> None:
     client, map_id = app_for(dict(case.settings))
+    before = _stored_ids(client, case)
     status, headers, body, seconds = send(client, case, map_id)
     assert status < 500, body[:300]
     assert seconds < _SLOW_S
@@ -132,8 +147,12 @@ def test_stored_case(app_for: Any, case: StoredCase) -> None:
             assert doc["type"] == case.type, doc
         for word in case.mentions:
             assert word.lower() in doc["detail"].lower(), doc["detail"]
+        assert _stored_ids(client, case) == before  # a refused request stores and deletes nothing
+    for name, text in case.answer_headers.items():
+        assert text in headers.get(name, ""), (name, headers)
     # the stored map is intact and the server still answers
-    assert client.get(f"/v1/maps/{map_id}").status_code in (200, 404 if case.method == "DELETE" else 200)
+    assert client.get(f"/v1/maps/{map_id}", headers=_host(case)).status_code in (
+        200, 404 if case.method == "DELETE" else 200)
     assert client.get("/healthz").status_code == 200
 
 

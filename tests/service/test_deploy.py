@@ -13,6 +13,7 @@ from typing import Any
 import pytest
 import yaml
 
+from service.api.health import PROBE_PATHS
 from service.app import create_app
 from service.cli import build_parser
 from service.settings import Settings
@@ -49,7 +50,11 @@ def pod() -> dict[str, Any]:
 
 def test_every_variable_is_a_setting(config: dict[str, str], pod: dict[str, Any]) -> None:
     compose = _load(DEPLOY / "compose.yaml")
-    named = [*config, *(e["name"] for e in pod["containers"][0]["env"]),
+    env = pod["containers"][0]["env"]
+    # the pod's facts from the downward API that REGIONMAP_ALLOWED_HOSTS refers to are not settings
+    facts = [e["name"] for e in env if "fieldRef" in e.get("valueFrom", {})]
+    assert not any(name.startswith("REGIONMAP_") for name in facts), facts
+    named = [*config, *(e["name"] for e in env if e["name"] not in facts),
              *compose["x-regionmap"]["environment"]]
     job = _load(K8S / "job-db-upgrade.yaml")["spec"]["template"]["spec"]["containers"][0]
     named += [e["name"] for e in job["env"]]
@@ -88,6 +93,25 @@ def test_pods_run_as_the_images_user_and_probe_real_routes(pod: dict[str, Any]) 
     assert {"/readyz", "/healthz", "/metrics"} <= paths
     annotations = _load(K8S / "deployment.yaml")["spec"]["template"]["metadata"]["annotations"]
     assert annotations["prometheus.io/path"] in paths
+
+
+def test_pods_answer_their_address_and_the_services_names(pod: dict[str, Any]) -> None:
+    env = {e["name"]: e for e in pod["containers"][0]["env"]}
+    facts = {name: e["valueFrom"]["fieldRef"]["fieldPath"] for name, e in env.items()
+             if "fieldRef" in e.get("valueFrom", {})}
+    assert facts == {"POD_IP": "status.podIP", "POD_NAMESPACE": "metadata.namespace"}
+    # as the kubelet expands $(VAR) for a pod at 10.1.2.3 (or fd00::3) in namespace "maps"
+    for address in ("10.1.2.3", "fd00::3"):
+        value = env["REGIONMAP_ALLOWED_HOSTS"]["value"].replace("$(POD_IP)", address)
+        patterns = Settings.from_env({"REGIONMAP_ALLOWED_HOSTS": value.replace("$(POD_NAMESPACE)", "maps")}
+                                     ).host_patterns()
+        assert patterns[0] == (address if "." in address else f"[{address}]")
+        service = _load(K8S / "service.yaml")["metadata"]["name"]
+        assert {service, f"{service}.maps.svc.cluster.local"} <= set(patterns)
+    # the probes do not depend on it: they are the paths answered whatever the Host
+    container = pod["containers"][0]
+    probed = {container[p]["httpGet"]["path"] for p in ("readinessProbe", "livenessProbe", "startupProbe")}
+    assert probed <= set(PROBE_PATHS)
 
 
 @pytest.mark.parametrize("path", [K8S / "deployment.yaml", K8S / "job-db-upgrade.yaml"])

@@ -27,7 +27,8 @@ MAGIC = {"application/geo+json": b'{"type":"FeatureCollection"', "image/png": b"
 @pytest.fixture(scope="module")
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
     db = tmp_path_factory.mktemp("formats") / "m.db"
-    with TestClient(create_app(Settings(database_url=f"sqlite:///{db}", workers=1))) as c:
+    app = create_app(Settings(database_url=f"sqlite:///{db}", workers=1))
+    with TestClient(app, base_url="http://127.0.0.1") as c:
         yield c
         c.app.state.regionmap.store.close()  # type: ignore[attr-defined]
 

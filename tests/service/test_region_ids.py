@@ -50,7 +50,7 @@ def test_cli_segment_and_a_stored_map_give_the_same_ids(name: str, tmp_path: Pat
     cli = json.loads(out.read_text())
     files = {"yaml": (f"{name}.yaml", (SAMPLES / f"{name}.yaml").read_bytes()),
              "image": (f"{name}.pgm", (SAMPLES / f"{name}.pgm").read_bytes())}
-    client = TestClient(create_app(Settings(database_url=f"sqlite:///{tmp_path / 'm.db'}", workers=1)))
+    client = TestClient(create_app(Settings(database_url=f"sqlite:///{tmp_path / 'm.db'}", workers=1)), base_url="http://127.0.0.1")
     with client:
         http = client.post("/v1/segment", files=files).json()
         stored_map = client.post(f"/v1/maps?name={name}", files=files).json()

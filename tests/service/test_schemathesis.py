@@ -30,8 +30,9 @@ _EXAMPLES = int(os.environ.get("REGIONMAP_TEST_SCHEMATHESIS_EXAMPLES", "25"))
 # Small limits keep generated maps cheap (a 413 is declared in the schema too); a fresh store per
 # run, so that the same requests meet the same state.
 _DB = Path(tempfile.mkdtemp(prefix="regionmap-schemathesis-")) / "maps.db"
+# allowed_hosts: the Host name Schemathesis' ASGI client sends
 app = create_app(Settings(max_body_bytes=1 << 20, max_pixels=250_000, request_timeout_s=20.0,
-                          database_url=f"sqlite:///{_DB}"))
+                          database_url=f"sqlite:///{_DB}", allowed_hosts="testserver"))
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 for _media in ("image/x-portable-graymap", "image/x-portable-anymap", "image/x-portable-pixmap",
                "image/x-portable-bitmap", "image/bmp", "image/x-ms-bmp", "image/tiff"):

@@ -27,7 +27,7 @@ MAX_BODY = 1 << 20
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
     db = tmp_path_factory.mktemp("metrics") / "maps.db"
     settings = Settings(database_url=f"sqlite:///{db}", workers=1, max_body_bytes=MAX_BODY)
-    with TestClient(create_app(settings), raise_server_exceptions=False) as c:
+    with TestClient(create_app(settings), raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         yield c
         c.app.state.regionmap.store.close()
 
@@ -94,7 +94,7 @@ def test_counters_move_with_requests(client: TestClient) -> None:
 def test_a_database_error_is_counted_and_answers_503(tmp_path: Path) -> None:
     db = tmp_path / "maps.db"
     settings = Settings(database_url=f"sqlite:///{db}", workers=1)
-    with TestClient(create_app(settings), raise_server_exceptions=False) as c:
+    with TestClient(create_app(settings), raise_server_exceptions=False, base_url="http://127.0.0.1") as c:
         assert c.get("/v1/maps").status_code == 200
         # the file becomes a directory under the open store: every query fails in the database
         store = c.app.state.regionmap.store.get()

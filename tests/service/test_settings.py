@@ -33,6 +33,8 @@ def test_defaults() -> None:
         ({"REGIONMAP_DATABASE_URL": "sqlite:///x.db"}, "database_url", "sqlite:///x.db"),
         ({"REGIONMAP_API_TOKEN": "0123456789abcdef"}, "api_token", "0123456789abcdef"),
         ({"REGIONMAP_LOG_FORMAT": "json"}, "log_format", "json"),
+        ({"REGIONMAP_ALLOWED_HOSTS": "maps.example.org"}, "allowed_hosts", "maps.example.org"),
+        ({"REGIONMAP_ALLOWED_HOSTS": ""}, "allowed_hosts", None),  # empty: the default names
         ({"REGIONMAP_PORT": ""}, "port", 8000),  # empty counts as unset
         ({"OTHER_PORT": "1"}, "port", 8000),  # other prefixes are not ours
         ({"REGIONMAP_TEST_POSTGRES_URL": "postgresql://x"}, "port", 8000),  # the test suite's, not ours
@@ -58,11 +60,37 @@ def test_each_variable(env: dict[str, str], field: str, value: object) -> None:
         ({"REGIONMAP_API_TOKEN": "short"}, "REGIONMAP_API_TOKEN must be at least 16"),
         ({"REGIONMAP_LOG_FORMAT": "xml"}, r"LOG_FORMAT must be one of \['text', 'json'\], got 'xml'"),
         ({"REGIONMAP_MAX_PIXEL": "5"}, r"unknown setting\(s\) \['REGIONMAP_MAX_PIXEL'\]"),  # a typo
+        ({"REGIONMAP_ALLOWED_HOSTS": "https://maps.example.org"}, r"ALLOWED_HOSTS .* without scheme or port"),
+        ({"REGIONMAP_ALLOWED_HOSTS": "maps.example.org:8000"}, r"got 'maps.example.org:8000'"),
+        ({"REGIONMAP_ALLOWED_HOSTS": "a.example, ,b.example"}, r"got '' in 'a.example, ,b.example'"),
+        ({"REGIONMAP_ALLOWED_HOSTS": "*example.org"}, r"got '\*example.org'"),  # only *. wildcards
+        ({"REGIONMAP_ALLOWED_HOSTS": "[abc]"}, r"got '\[abc\]'"),  # brackets hold an IPv6 address
+        ({"REGIONMAP_ALLOWED_HOSTS": "maps.example.org/"}, "REGIONMAP_ALLOWED_HOSTS"),
     ],
 )
 def test_bad_values_name_the_variable(env: dict[str, str], match: str) -> None:
     with pytest.raises(SettingsError, match=match):
         Settings.from_env(env)
+
+
+@pytest.mark.parametrize(
+    ("host", "allowed", "patterns"),
+    [
+        ("127.0.0.1", None, ("localhost", "127.0.0.1", "[::1]")),  # the default: this machine's names
+        ("0.0.0.0", None, ("localhost", "127.0.0.1", "[::1]")),  # every interface names no host
+        ("::", None, ("localhost", "127.0.0.1", "[::1]")),
+        ("::1", None, ("localhost", "127.0.0.1", "[::1]")),
+        ("192.168.1.5", None, ("localhost", "127.0.0.1", "[::1]", "192.168.1.5")),  # the one address bound
+        ("fd00::5", None, ("localhost", "127.0.0.1", "[::1]", "[fd00::5]")),  # as a Host header writes it
+        ("Robot-7.lan", None, ("localhost", "127.0.0.1", "[::1]", "robot-7.lan")),
+        ("0.0.0.0", "Maps.Example.org, *.corp.example", ("maps.example.org", "*.corp.example")),
+        ("0.0.0.0", "10.1.2.3,fd00::3,[::1]", ("10.1.2.3", "[fd00::3]", "[::1]")),
+        ("0.0.0.0", "a.example,a.example", ("a.example",)),
+        ("0.0.0.0", "a.example, *", ("*",)),  # any name: no check
+    ],
+)
+def test_host_patterns(host: str, allowed: str | None, patterns: tuple[str, ...]) -> None:
+    assert Settings(host=host, allowed_hosts=allowed).host_patterns() == patterns
 
 
 def test_settings_are_frozen_and_hide_the_token() -> None:
@@ -71,6 +99,7 @@ def test_settings_are_frozen_and_hide_the_token() -> None:
         s.port = 1  # type: ignore[misc]
     assert "0123456789abcdef" not in repr(s)
     assert "api_token" not in s.limits() and "database_url" not in s.limits()
+    assert "allowed_hosts" not in s.limits()  # a server's names are not told to every client
 
 
 def test_create_app_reads_the_environment_when_called(monkeypatch: pytest.MonkeyPatch) -> None:
