@@ -130,8 +130,8 @@ def _length(answer: bytes) -> int:
 
 def test_body_over_the_limit_is_refused_while_streaming(server: ServerProcess) -> None:
     with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
-        s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: x\r\nContent-Type: image/x-portable-graymap\r\n"
-                  b"Transfer-Encoding: chunked\r\n\r\n")
+        s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                  b"Content-Type: image/x-portable-graymap\r\nTransfer-Encoding: chunked\r\n\r\n")
         chunk = bytes(1 << 20)
         sent = 0
         answer = b""
@@ -158,7 +158,7 @@ def test_body_over_the_limit_is_refused_while_streaming(server: ServerProcess) -
 
 def test_too_long_content_length_is_refused_before_the_body(server: ServerProcess) -> None:
     with socket.create_connection(("127.0.0.1", server.port), timeout=10) as s:
-        s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\n"
+        s.sendall(b"POST /v1/segment HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: image/png\r\n"
                   b"Content-Length: %d\r\n\r\n" % (MAX_BODY + 1))
         answer = read_answer(s)
     assert answer.startswith(b"HTTP/1.1 413")

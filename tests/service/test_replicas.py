@@ -281,8 +281,8 @@ def test_the_page_on_one_replica_shows_what_the_other_wrote(replicas: tuple[str,
         try:
             page.goto(f"{a}/#map={map_id}")
             page.wait_for_selector("body[data-started='1']")
-            shown = "document.querySelectorAll('#regions-layer .region').length"
-            page.wait_for_function(f"{shown} === {len(regions)}")
+            page.wait_for_function("(n) => document.querySelectorAll('#regions-layer .region').length === n",
+                                   arg=len(regions))
             idle(page)
         finally:
             stop.set()
@@ -296,13 +296,14 @@ def test_the_page_on_one_replica_shows_what_the_other_wrote(replicas: tuple[str,
         click_region(page, second)
         page.fill("#name-input", "Office (from A's page)")
         page.click("#save-button")
-        page.wait_for_function("document.getElementById('status').textContent.startsWith('Someone else')")
+        page.wait_for_function("(start) => document.getElementById('status').textContent.startsWith(start)",
+                               arg="Someone else")
         idle(page)
         assert page.locator(f"#labels-layer text[data-region-id='{first}']").text_content() == "Lab (from B)"
         click_region(page, second)
         page.fill("#name-input", "Office (from A's page)")
         page.click("#save-button")
-        page.wait_for_function("document.getElementById('status').textContent.startsWith('Saved')")
+        page.wait_for_function("() => document.getElementById('status').textContent.startsWith('Saved')")
         ctx.close()
     assert errors == [], f"JavaScript errors on the page: {errors}"
     _, through_b = _regions(b, map_id)
