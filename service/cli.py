@@ -268,7 +268,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from .app import create_app
-    from .connections import guarded_h11, limit_accept_errors
+    from .connections import connection_limits, guarded_h11, limit_accept_errors, raise_fd_limit
     from .logs import log_config
     from .settings import Settings, SettingsError
 
@@ -278,6 +278,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, **overrides)
     except SettingsError as err:
         raise CliError(str(err)) from err
+    try:
+        limits = connection_limits(fd_limit=raise_fd_limit(), workers=settings.workers,
+                                   max_connections=settings.max_connections)
+    except ValueError as err:
+        raise CliError(str(err)) from err
+    # /v1/methods shows the bound in force
+    settings = dataclasses.replace(settings, max_connections=limits.max_connections)
     _prepare_database(settings)
     if args.sample:
         import threading
@@ -296,10 +303,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
         logging = {"log_config": config, "access_log": False}
     limit_accept_errors()
     # limit_concurrency answers 503 to requests beyond it; the protocol closes half-open connections
-    http = guarded_h11(header_timeout_s=settings.header_timeout_s, max_connections=settings.max_connections)
-    uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level,
-                http=http, timeout_keep_alive=max(1, round(settings.header_timeout_s)),
-                limit_concurrency=settings.max_connections + 1, backlog=settings.max_connections, **logging)
+    http = guarded_h11(header_timeout_s=settings.header_timeout_s, max_connections=limits.max_connections)
+    server = uvicorn.Server(uvicorn.Config(
+        create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level, http=http,
+        timeout_keep_alive=max(1, round(settings.header_timeout_s)),
+        limit_concurrency=limits.max_connections + 1, backlog=limits.accept_batch, **logging))
+    server.run()
+    if not server.started:  # uvicorn has logged why (e.g. the port is taken)
+        raise CliError(f"the server could not start on {settings.host}:{settings.port}")
     return 0
 
 

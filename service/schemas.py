@@ -47,7 +47,9 @@ class LimitsPublic(BaseModel):
     max_merge_regions: int = Field(description="most region ids in one merge (422 above)")
     max_queued: int = Field(description="requests that may wait for a busy worker (503 queue_full above)")
     max_connections: int = Field(description="open connections the server keeps; beyond, the one waiting "
-                                 "longest for its headers is closed")
+                                 "longest for its headers is closed (regionmap serve: the bound in force, "
+                                 "from REGIONMAP_MAX_CONNECTIONS and the file-descriptor limit; 0 = that "
+                                 "bound, not known to this app)")
     header_timeout_s: float = Field(description="time for a request's headers to arrive, seconds")
     request_timeout_s: float = Field(description="time limit per request, seconds (503 after)")
     body_timeout_s: float = Field(description="time limit for the whole body to arrive, seconds (408 after)")

@@ -56,8 +56,12 @@ class Settings:
         Requests that may wait for a busy worker; one more gets 503 with Retry-After
         at once (its body is not kept in memory while it waits).
     max_connections : int
-        Open connections (and requests in flight) beyond which new ones get 503
-        (uvicorn's ``limit_concurrency``).
+        Open connections the server keeps: beyond, the one that has waited longest for its
+        request headers is closed, and requests beyond it get 503 (uvicorn's
+        ``limit_concurrency``). 0 (the default) = as many as the file-descriptor limit
+        allows (``regionmap serve`` raises the soft RLIMIT_NOFILE to the hard limit and
+        keeps a reserve, see :func:`service.connections.connection_limits`); a number is
+        also capped by that.
     header_timeout_s : float
         Longest an idle connection stays open waiting for a request's headers
         (uvicorn's ``timeout_keep_alive``; h11 has no separate header timeout).
@@ -85,7 +89,7 @@ class Settings:
     max_picture_pixels: int = 40_000_000
     max_json_body_bytes: int = 256 * 1024
     max_queued: int = 16
-    max_connections: int = 256
+    max_connections: int = 0
     header_timeout_s: float = 5.0
     request_timeout_s: float = 60.0
     body_timeout_s: float = 120.0
@@ -104,7 +108,8 @@ class Settings:
         _check_int("max_picture_pixels", self.max_picture_pixels, 1, 2**40)
         _check_int("max_json_body_bytes", self.max_json_body_bytes, 1024, 2**40)
         _check_int("max_queued", self.max_queued, 0, 2**20)
-        _check_int("max_connections", self.max_connections, 8, 2**20)
+        if self.max_connections != 0:
+            _check_int("max_connections", self.max_connections, 8, 2**20)
         _check_seconds("header_timeout_s", self.header_timeout_s)
         if self.worker_memory_mb != 0:
             _check_int("worker_memory_mb", self.worker_memory_mb, 1024, 2**30)

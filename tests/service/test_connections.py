@@ -1,25 +1,40 @@
 """Connections: the header timeout, the connection bound and the rate-limited accept errors.
 
-The server test starts ``regionmap serve`` with a low file-descriptor limit
-(``ulimit -n`` in its shell) and opens more half-open connections (request headers
-never finished) than it has descriptors: /healthz must keep answering and the log
-must stay short.
+The guard's own tests run uvicorn in a thread with a tiny bound. The server test starts
+``regionmap serve`` with a low file-descriptor limit (``ulimit -n`` in its shell) and
+opens more half-open connections (request headers never finished) than it has
+descriptors: /healthz must keep answering and the log must stay short.
 """
 
 from __future__ import annotations
 
+import asyncio
+import json
 import logging
 import os
+import resource
+import select
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
+import uvicorn
 
-from service.connections import ACCEPT_ERROR, RateLimitFilter
+from service.connections import (
+    ACCEPT_ERROR,
+    FD_RESERVE,
+    FD_RESERVE_PER_WORKER,
+    RateLimitFilter,
+    connection_limits,
+    guarded_h11,
+    raise_fd_limit,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 FD_LIMIT = 256
@@ -40,6 +55,149 @@ def test_rate_limit_filter_passes_one_per_interval_and_counts_the_rest() -> None
     later = _record(ACCEPT_ERROR)
     assert f.filter(later)
     assert "1000 more like it" in str(later.msg)
+
+
+@pytest.mark.parametrize(
+    ("fd_limit", "workers", "max_connections"),
+    [
+        (256, 1, 0),  # the lowest limit the server test uses
+        (1024, 2, 0),  # a common default of ulimit -n
+        (20_000, 2, 0),
+        (1_048_576, 16, 0),  # nr_open's default: the accept batch stops at 4096
+        (20_000, 2, 300),  # a setting below what the descriptors allow: the setting
+        (300, 2, 10_000),  # a setting above: the descriptors
+    ],
+)
+def test_connection_limits_leave_the_reserve_and_three_batches(
+    fd_limit: int, workers: int, max_connections: int
+) -> None:
+    bound, batch = connection_limits(fd_limit=fd_limit, workers=workers, max_connections=max_connections)
+    assert 1 <= batch <= 4096
+    assert bound + 3 * batch + FD_RESERVE + FD_RESERVE_PER_WORKER * workers <= fd_limit
+    assert bound >= 8
+    if max_connections:
+        assert bound <= max_connections
+    # a pass of accepts cannot push out a connection accepted the pass before
+    assert bound >= min(max_connections or bound, 4 * batch)
+
+
+def test_connection_limits_refuse_a_limit_that_leaves_too_few() -> None:
+    with pytest.raises(ValueError, match=r"file-descriptor limit 80 .* raise it to at least \d+"):
+        connection_limits(fd_limit=80, workers=2)
+
+
+def test_raise_fd_limit_lifts_the_soft_limit_to_the_hard_one() -> None:
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    lowered = min(soft, hard, 512) - 1
+    resource.setrlimit(resource.RLIMIT_NOFILE, (lowered, hard))
+    try:
+        assert raise_fd_limit() == resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        now = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        assert now > lowered
+        if hard != resource.RLIM_INFINITY:
+            assert now == hard
+    finally:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (soft, hard))
+
+
+async def _ok_app(scope: dict[str, Any], receive: Any, send: Any) -> None:
+    if scope["type"] != "http":
+        return
+    await send({"type": "http.response.start", "status": 200, "headers": [(b"content-type", b"text/plain")]})
+    await send({"type": "http.response.body", "body": b"ok"})
+
+
+TINY_BOUND = 8
+
+
+@pytest.fixture
+def tiny_server() -> Iterator[tuple[int, uvicorn.Server]]:
+    """uvicorn in a thread with the guard: a bound of ``TINY_BOUND`` connections, a long header timeout."""
+    port = _free_port()
+    config = uvicorn.Config(_ok_app, host="127.0.0.1", port=port, lifespan="off", log_level="warning",
+                            http=guarded_h11(header_timeout_s=600, max_connections=TINY_BOUND),
+                            limit_concurrency=TINY_BOUND + 1)
+    server = uvicorn.Server(config)
+    thread = threading.Thread(target=lambda: asyncio.run(server.serve()), daemon=True)
+    thread.start()
+    try:
+        deadline = time.monotonic() + 30
+        while not server.started:
+            assert time.monotonic() < deadline and thread.is_alive(), "uvicorn did not start"
+            time.sleep(0.02)
+        yield port, server
+    finally:
+        server.should_exit = True
+        thread.join(30)
+
+
+def _half_open(port: int) -> socket.socket:
+    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    s.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n")  # never the blank line
+    return s
+
+
+def _closed_by_server(s: socket.socket, *, wait_s: float) -> bool:
+    readable, _, _ = select.select([s], [], [], wait_s)
+    if not readable:
+        return False
+    try:
+        return s.recv(100) == b""
+    except ConnectionResetError:
+        return True
+
+
+def _open_count(server: uvicorn.Server) -> int:
+    return len(server.server_state.connections)
+
+
+def _settle(server: uvicorn.Server, expected: int) -> None:
+    """Wait until the server has taken in the connections opened so far (it accepts in its own thread)."""
+    deadline = time.monotonic() + 10
+    while _open_count(server) != expected and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
+def test_beyond_the_bound_the_oldest_half_open_connection_and_only_it_is_closed(
+    tiny_server: tuple[int, uvicorn.Server],
+) -> None:
+    port, server = tiny_server
+    held = []
+    try:
+        for k in range(TINY_BOUND + 3):
+            held.append(_half_open(port))
+            _settle(server, min(k + 1, TINY_BOUND))
+        # three too many: the three oldest are closed, the other eight stay open
+        assert [_closed_by_server(s, wait_s=5.0) for s in held[:3]] == [True] * 3
+        assert [_closed_by_server(s, wait_s=0.3) for s in held[3:]] == [False] * TINY_BOUND
+        assert _open_count(server) == TINY_BOUND
+        # a request that sends its headers gets its answer (and pushes out the oldest half-open one)
+        assert _healthz(port, timeout_s=10.0) == 200
+        assert _closed_by_server(held[3], wait_s=5.0)
+        assert [_closed_by_server(s, wait_s=0.3) for s in held[4:]] == [False] * (TINY_BOUND - 1)
+    finally:
+        for s in held:
+            s.close()
+
+
+def test_a_connection_that_finished_its_headers_is_not_pushed_out(
+    tiny_server: tuple[int, uvicorn.Server],
+) -> None:
+    port, server = tiny_server
+    keep = socket.create_connection(("127.0.0.1", port), timeout=10)
+    held = []
+    try:
+        keep.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")  # a whole request, kept alive after
+        assert keep.recv(100).startswith(b"HTTP/1.1 200 ")
+        for _ in range(2 * TINY_BOUND):
+            held.append(_half_open(port))
+        assert not _closed_by_server(keep, wait_s=0.3)
+        keep.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")  # the same connection, again
+        assert keep.recv(100).startswith(b"HTTP/1.1 200 ")
+    finally:
+        keep.close()
+        for s in held:
+            s.close()
 
 
 def _free_port() -> int:
@@ -120,3 +278,23 @@ def test_half_open_connections_do_not_take_the_server_down(server: tuple[int, Pa
     lines = log.read_text(errors="replace").splitlines()
     assert sum(ACCEPT_ERROR in line for line in lines) <= 5, lines[-20:]
     assert len(lines) < 200, lines[-20:]
+
+
+def test_the_methods_list_the_connection_bound_in_force(server: tuple[int, Path]) -> None:
+    port, _ = server
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(b"GET /v1/methods HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
+        data = b""
+        while piece := s.recv(65536):
+            data += piece
+    limits = json.loads(data.split(b"\r\n\r\n", 1)[1])["limits"]
+    assert limits["max_connections"] == 64  # the setting, below what 256 descriptors allow
+
+
+def test_serve_refuses_a_file_descriptor_limit_that_leaves_too_few_connections(tmp_path: Path) -> None:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("REGIONMAP_")}
+    env["REGIONMAP_DATABASE_URL"] = f"sqlite:///{tmp_path / 'c.db'}"
+    cmd = f"ulimit -n 80; exec {sys.executable} -m service.cli serve --port {_free_port()}"
+    done = subprocess.run(["bash", "-c", cmd], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0
+    assert "file-descriptor limit 80" in done.stderr and "raise it to at least" in done.stderr
