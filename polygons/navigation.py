@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,6 +66,21 @@ class GoalPose:
     clearance_m: float
 
 
+_BLOCK_CELLS = 1 << 20  # cells per block of rows: temporaries of a few MB on any map
+
+
+def _region_cells(
+    id_raster: NDArray[np.integer], dist: NDArray[np.float32]
+) -> Iterator[tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float32]]]:
+    """Flat index, region id and clearance of the region cells, a block of rows at a time, in row order."""
+    height, width = id_raster.shape
+    step = max(1, _BLOCK_CELLS // max(1, width))
+    for top in range(0, height, step):
+        ids = id_raster[top : top + step].ravel()
+        local = np.flatnonzero(ids != NO_REGION)  # only region cells: walls and unknown space never count
+        yield top * width + local, ids[local].astype(np.int64), dist[top : top + step].ravel()[local]
+
+
 def goal_poses(named: NamedMap) -> dict[int, GoalPose]:
     """The free cell of largest clearance of every region, as a pose at the cell's centre.
 
@@ -90,28 +106,33 @@ def goal_poses(named: NamedMap) -> dict[int, GoalPose]:
     grid = named.grid
     if named.ids.size == 0:
         return {}
-    dist = clearance(grid.free, grid.resolution).dist[: grid.height, : grid.width].ravel()
-    ids = named.id_raster.ravel()
+    dist = clearance(grid.free, grid.resolution).dist[: grid.height, : grid.width]
     n = int(named.ids.max()) + 1
-    cells = np.flatnonzero(ids != NO_REGION)  # only region cells: walls and unknown space never count
-    lab, d = ids[cells], dist[cells]
     best = np.full(n, -np.inf, dtype=np.float32)
-    np.maximum.at(best, lab, d)
-    rows, cols = np.divmod(cells, grid.width)
-    count = np.bincount(lab, minlength=n).clip(min=1)
-    mid_r = np.bincount(lab, weights=rows, minlength=n) / count
-    mid_c = np.bincount(lab, weights=cols, minlength=n) / count
+    count = np.zeros(n, dtype=np.int64)
+    sum_r, sum_c = np.zeros(n), np.zeros(n)
+    for cells, lab, d in _region_cells(named.id_raster, dist):
+        np.maximum.at(best, lab, d)
+        rows, cols = np.divmod(cells, grid.width)
+        count += np.bincount(lab, minlength=n)
+        sum_r += np.bincount(lab, weights=rows, minlength=n)  # sums of integers: exact in any order
+        sum_c += np.bincount(lab, weights=cols, minlength=n)
+    count = count.clip(min=1)
+    mid_r, mid_c = sum_r / count, sum_c / count
     # the clearance plateau (a corridor's whole axis) ends wherever the cells do; the cell of
     # it nearest the region's centroid is a goal in the middle of the corridor, not at its end
-    sel = d >= best[lab] - grid.resolution
-    near, at = cells[sel], lab[sel]
-    off = (rows[sel] - mid_r[at]) ** 2 + (cols[sel] - mid_c[at]) ** 2
+    picked = [(cells[sel], lab[sel]) for cells, lab, d in _region_cells(named.id_raster, dist)
+              if (sel := d >= best[lab] - grid.resolution).any()]
+    near = np.concatenate([c for c, _ in picked])
+    at = np.concatenate([a for _, a in picked])
+    rows, cols = np.divmod(near, grid.width)
+    off = (rows - mid_r[at]) ** 2 + (cols - mid_c[at]) ** 2
     order = np.lexsort((near, off, at))
     _, first = np.unique(at[order], return_index=True)
     pick = near[order][first]
     r, c = np.divmod(pick, grid.width)
     xy = grid.grid_to_map(np.stack([c + 0.5, r + 0.5], axis=1))
-    cl = dist[pick]
+    cl = dist[r, c]
     return {
         rid: GoalPose(rid, float(xy[k, 0]), float(xy[k, 1]), 0.0, float(cl[k]))
         for k, rid in enumerate(named.ids.tolist())
