@@ -58,10 +58,11 @@ class Settings:
     max_connections : int
         Open connections the server keeps: beyond, the one that has waited longest for its
         request headers is closed, and requests beyond it get 503 (uvicorn's
-        ``limit_concurrency``). 0 (the default) = as many as the file-descriptor limit
-        allows (``regionmap serve`` raises the soft RLIMIT_NOFILE to the hard limit and
-        keeps a reserve, see :func:`service.connections.connection_limits`); a number is
-        also capped by that.
+        ``limit_concurrency``). Capped by what the file-descriptor limit allows
+        (``regionmap serve`` raises the soft RLIMIT_NOFILE to the hard limit and keeps a
+        reserve, see :func:`service.connections.connection_limits`); 0 = that cap alone.
+        More connections held is no defence against a flood (every one costs an accept
+        and a close, and they all close together when it ends): that is the proxy's job.
     header_timeout_s : float
         Longest an idle connection stays open waiting for a request's headers
         (uvicorn's ``timeout_keep_alive``; h11 has no separate header timeout).
@@ -89,7 +90,7 @@ class Settings:
     max_picture_pixels: int = 40_000_000
     max_json_body_bytes: int = 256 * 1024
     max_queued: int = 16
-    max_connections: int = 0
+    max_connections: int = 4096
     header_timeout_s: float = 5.0
     request_timeout_s: float = 60.0
     body_timeout_s: float = 120.0
