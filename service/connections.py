@@ -67,9 +67,10 @@ def connection_limits(*, fd_limit: int, workers: int, max_connections: int = 0) 
 
     Of the limit, a reserve is kept (``FD_RESERVE`` + ``FD_RESERVE_PER_WORKER`` per worker, or
     ``FD_RESERVE_FRACTION`` of the limit if more); of the rest, a sixteenth is the accept
-    batch: the sockets asyncio accepts per pass of the event loop (uvicorn's ``backlog``,
-    also the kernel's accept queue), small so that a pass of accepts cannot push out a
-    connection accepted a pass before, whose request has arrived but is not yet read. Three
+    batch (at most a quarter of ``max_connections``): the sockets asyncio accepts per pass of
+    the event loop (uvicorn's ``backlog``, also the kernel's accept queue), small so that a
+    pass of accepts cannot push out a connection accepted a pass before, whose request has
+    arrived but is not yet read. Three
     batches are kept for sockets accepted but not yet counted and closed ones whose
     descriptor is released a pass later. The bound is what remains, capped by
     ``max_connections`` when that is not 0. Raises ``ValueError`` naming the limit when
@@ -77,6 +78,8 @@ def connection_limits(*, fd_limit: int, workers: int, max_connections: int = 0) 
     """
     reserve = max(FD_RESERVE + FD_RESERVE_PER_WORKER * workers, round(fd_limit * FD_RESERVE_FRACTION))
     batch = max(1, min(MAX_ACCEPT_BATCH, (fd_limit - reserve) // 16))
+    if max_connections:
+        batch = min(batch, max(1, max_connections // 4))
     bound = fd_limit - reserve - 3 * batch
     if bound < 8:
         raise ValueError(

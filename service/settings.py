@@ -90,7 +90,7 @@ class Settings:
     max_picture_pixels: int = 40_000_000
     max_json_body_bytes: int = 256 * 1024
     max_queued: int = 16
-    max_connections: int = 4096
+    max_connections: int = 1024
     header_timeout_s: float = 5.0
     request_timeout_s: float = 60.0
     body_timeout_s: float = 120.0
