@@ -41,7 +41,10 @@ FD_RESERVE = 64
 FD_RESERVE_PER_WORKER = 8  # the pipes of a worker process and its executor
 # of the limit, kept for uploads that multipart parsing spools to temporary files
 FD_RESERVE_FRACTION = 1 / 16
-MAX_ACCEPT_BATCH = 4096  # net.core.somaxconn's usual cap of a listen backlog
+# accepts per loop pass, also the kernel's accept queue: a short queue drops a flood's SYNs
+# (its clients back off for seconds) and a probe that gets in waits behind few; a burst of
+# more new connections than this at once waits for a SYN retransmit (a proxy pools them)
+MAX_ACCEPT_BATCH = 16
 
 
 def raise_fd_limit() -> int:
@@ -66,13 +69,14 @@ def connection_limits(*, fd_limit: int, workers: int, max_connections: int = 0) 
     """The connection bound and accept batch for ``fd_limit`` descriptors and ``workers`` workers.
 
     Of the limit, a reserve is kept (``FD_RESERVE`` + ``FD_RESERVE_PER_WORKER`` per worker, or
-    ``FD_RESERVE_FRACTION`` of the limit if more); of the rest, a sixteenth is the accept
-    batch (at most a quarter of ``max_connections``): the sockets asyncio accepts per pass of
-    the event loop (uvicorn's ``backlog``, also the kernel's accept queue), small so that a
-    pass of accepts cannot push out a connection accepted a pass before, whose request has
-    arrived but is not yet read. Three
-    batches are kept for sockets accepted but not yet counted and closed ones whose
-    descriptor is released a pass later. The bound is what remains, capped by
+    ``FD_RESERVE_FRACTION`` of the limit if more). The accept batch, the sockets asyncio
+    accepts per pass of the event loop (uvicorn's ``backlog``, also the kernel's accept
+    queue), is a sixteenth of the rest, at most ``MAX_ACCEPT_BATCH`` and a quarter of
+    ``max_connections``: small, so that a pass of accepts cannot push out a connection
+    accepted a pass before, whose request has arrived but is not yet read, and a flood's
+    SYNs overflow the queue (see ``MAX_ACCEPT_BATCH``). Three batches are kept for sockets
+    accepted but not yet counted and closed ones whose descriptor is released a pass
+    later. The bound is what remains, capped by
     ``max_connections`` when that is not 0. Raises ``ValueError`` naming the limit when
     fewer than 8 connections would fit.
     """

@@ -30,6 +30,7 @@ from service.connections import (
     ACCEPT_ERROR,
     FD_RESERVE,
     FD_RESERVE_PER_WORKER,
+    MAX_ACCEPT_BATCH,
     RateLimitFilter,
     connection_limits,
     guarded_h11,
@@ -63,7 +64,7 @@ def test_rate_limit_filter_passes_one_per_interval_and_counts_the_rest() -> None
         (256, 1, 0),  # the lowest limit the server test uses
         (1024, 2, 0),  # a common default of ulimit -n
         (20_000, 2, 0),
-        (1_048_576, 16, 0),  # nr_open's default: the accept batch stops at 4096
+        (1_048_576, 16, 0),  # nr_open's default: the accept batch stops at its cap
         (20_000, 2, 300),  # a setting below what the descriptors allow: the setting
         (300, 2, 10_000),  # a setting above: the descriptors
     ],
@@ -72,7 +73,7 @@ def test_connection_limits_leave_the_reserve_and_three_batches(
     fd_limit: int, workers: int, max_connections: int
 ) -> None:
     bound, batch = connection_limits(fd_limit=fd_limit, workers=workers, max_connections=max_connections)
-    assert 1 <= batch <= 4096
+    assert 1 <= batch <= MAX_ACCEPT_BATCH
     assert bound + 3 * batch + FD_RESERVE + FD_RESERVE_PER_WORKER * workers <= fd_limit
     assert bound >= 8
     if max_connections:
