@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import json
 import math
+import time
 import warnings
 from collections.abc import Iterator
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +23,7 @@ from hypothesis import strategies as st
 
 from segmentation import DEFAULT_METHOD, METHODS, OccupancyGrid, load_map
 from service.app import create_app
-from service.errors import BodyTooLargeError, ComputeTimeoutError, error_response
+from service.errors import BodyTooLargeError, ComputeTimeoutError, QueueFullError, error_response
 from service.settings import Settings
 
 with warnings.catch_warnings():
@@ -441,6 +443,30 @@ def test_time_limit_is_503_and_the_worker_is_replaced() -> None:
         assert_error(r, 503, "timeout", "time limit")
         assert r.headers["retry-after"]
         assert c.get("/healthz").status_code == 200
+        c.app.state.regionmap.store.close()
+
+
+@pytest.mark.parametrize("path", ["/v1/segment", "/v1/maps"])
+def test_a_full_queue_is_503_with_retry_after_and_stores_nothing(path: str, tmp_path: Path) -> None:
+    # one worker, no queue: while the worker sleeps, an upload is refused before its body is read
+    app = create_app(Settings(workers=1, max_queued=0, database_url=f"sqlite:///{tmp_path / 'maps.db'}"))
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        pool = c.app.state.regionmap.pool
+        busy = c.portal.start_task_soon(partial(pool.run, time.sleep, 5, timeout_s=60))
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:  # until the sleep holds the worker
+            try:
+                pool.admit()
+            except QueueFullError:
+                break
+            time.sleep(0.02)
+        params = {"name": "queued"} if path == "/v1/maps" else {}
+        r = c.post(path, files=form(), params=params)
+        assert_error(r, 503, "queue_full", "REGIONMAP_MAX_QUEUED = 0", "retry")
+        assert int(r.headers["retry-after"]) >= 1
+        busy.result(timeout=60)
+        assert c.get("/v1/maps").json()["maps"] == []
+        assert c.post(path, files=form(), params=params).status_code in (200, 201)  # room again
         c.app.state.regionmap.store.close()
 
 
