@@ -138,6 +138,17 @@ def _half_open(port: int) -> socket.socket:
     return s
 
 
+def _whole_response(s: socket.socket) -> bytes:
+    """One response of :func:`_ok_app` read to its end (chunked: the last chunk is ``0``), so that
+    nothing of it is left to be taken for the next one."""
+    data = b""
+    while not data.endswith(b"\r\n0\r\n\r\n"):
+        piece = s.recv(4096)
+        assert piece, f"connection closed after {data!r}"
+        data += piece
+    return data
+
+
 def _closed_by_server(s: socket.socket, *, wait_s: float) -> bool:
     readable, _, _ = select.select([s], [], [], wait_s)
     if not readable:
@@ -189,12 +200,12 @@ def test_a_connection_that_finished_its_headers_is_not_pushed_out(
     held = []
     try:
         keep.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")  # a whole request, kept alive after
-        assert keep.recv(100).startswith(b"HTTP/1.1 200 ")
+        assert _whole_response(keep).startswith(b"HTTP/1.1 200 ")
         for _ in range(2 * TINY_BOUND):
             held.append(_half_open(port))
         assert not _closed_by_server(keep, wait_s=0.3)
         keep.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n")  # the same connection, again
-        assert keep.recv(100).startswith(b"HTTP/1.1 200 ")
+        assert _whole_response(keep).startswith(b"HTTP/1.1 200 ")
     finally:
         keep.close()
         for s in held:
