@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import pytest
 import sqlalchemy
@@ -30,3 +31,11 @@ def empty_database(url: str) -> str:
     finally:
         engine.dispose()
     return url
+
+
+def store_url(kind: str, tmp_path: Path, *, name: str = "store.db") -> str:
+    """A fresh store's URL for the ``sqlite`` or ``postgresql`` run of a test: a SQLite file in
+    ``tmp_path``, or CI's PostgreSQL emptied (a clean schema per test; skipped without it)."""
+    if kind == "sqlite":
+        return f"sqlite:///{tmp_path / name}"
+    return empty_database(postgres_url())

@@ -12,7 +12,7 @@ from urllib.parse import parse_qsl
 
 import numpy as np
 import pytest
-from _db import empty_database, postgres_url
+from _db import store_url
 
 from segmentation import OccupancyGrid, Segmentation, load_map, resegment, segment
 from segmentation.carryover import Region
@@ -33,8 +33,7 @@ REGISTRATION = {"rotation_rad": 0.0, "rotation_deg": 0.0, "translation_m": [0.0,
 
 @pytest.fixture(params=["sqlite", "postgresql"])
 def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
-    url = f"sqlite:///{tmp_path / 'rows.db'}" if request.param == "sqlite" else empty_database(postgres_url())
-    s = Store(url)
+    s = Store(store_url(request.param, tmp_path))
     yield s
     s.close()
 

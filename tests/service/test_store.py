@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _db import empty_database, postgres_url
+from _db import store_url
 
 from segmentation import OccupancyGrid, Segmentation, load_map, segment
 from segmentation.carryover import Region
@@ -32,11 +32,7 @@ SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
 
 @pytest.fixture(params=["sqlite", "postgresql"])
 def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[Store]:
-    if request.param == "sqlite":
-        url = f"sqlite:///{tmp_path / 'store.db'}"
-    else:
-        url = empty_database(postgres_url())  # a clean schema per test
-    s = Store(url)
+    s = Store(store_url(request.param, tmp_path))
     yield s
     s.close()
 
