@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import cv2
@@ -14,6 +15,24 @@ from .quadtree import Quadtree
 __all__ = ["paint_leaves", "fill_free", "fill_nearest"]
 
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+
+
+Bounds = tuple[int, int, int, int]  # y0, y1, x0, x1
+
+
+def _busy_tiles(todo: NDArray[np.bool_], *, tile: int, margin: int) -> Iterator[tuple[Bounds, Bounds]]:
+    """The ``tile`` x ``tile`` tiles of ``todo`` that hold a True cell, row-major: each tile's
+    bounds and those of its window, the tile widened by ``margin`` cells (clipped to the raster)."""
+    h, w = todo.shape
+    ty, tx = -(-h // tile), -(-w // tile)
+    padded = np.zeros((ty * tile, tx * tile), bool)
+    padded[:h, :w] = todo
+    busy = padded.reshape(ty, tile, tx, tile).any(axis=(1, 3))
+    for by, bx in zip(*np.nonzero(busy), strict=True):
+        y0, x0 = int(by) * tile, int(bx) * tile
+        y1, x1 = min(y0 + tile, h), min(x0 + tile, w)
+        window = (max(y0 - margin, 0), min(y1 + margin, h), max(x0 - margin, 0), min(x1 + margin, w))
+        yield (y0, y1, x0, x1), window
 
 
 def paint_leaves(qt: Quadtree, leaf_labels: NDArray[np.int64], shape: tuple[int, int]) -> NDArray[np.int32]:
@@ -49,17 +68,7 @@ def fill_free(
     if not todo.any() or not (out != NO_REGION).any():
         return out
     big = int(out.max()) >= 65535
-    h, w = out.shape
-    margin = max_steps + 1
-    ty, tx = -(-h // tile), -(-w // tile)
-    padded = np.zeros((ty * tile, tx * tile), bool)
-    padded[:h, :w] = todo
-    busy = padded.reshape(ty, tile, tx, tile).any(axis=(1, 3))
-    for by, bx in zip(*np.nonzero(busy), strict=True):
-        y0, x0 = by * tile, bx * tile
-        y1, x1 = min(y0 + tile, h), min(x0 + tile, w)
-        wy0, wx0 = max(y0 - margin, 0), max(x0 - margin, 0)
-        wy1, wx1 = min(y1 + margin, h), min(x1 + margin, w)
+    for (y0, y1, x0, x1), (wy0, wy1, wx0, wx1) in _busy_tiles(todo, tile=tile, margin=max_steps + 1):
         # read the unfilled labels: cells filled in an earlier tile must not seed this one early
         cur = np.ascontiguousarray(labels[wy0:wy1, wx0:wx1], dtype=np.float32 if big else np.uint16)
         todo_u8 = todo[wy0:wy1, wx0:wx1].astype(np.uint8)
@@ -104,17 +113,8 @@ def fill_nearest(
     todo = free & (out == NO_REGION)
     if max_dist <= 0 or not todo.any() or not (out != NO_REGION).any():
         return out
-    h, w = out.shape
     margin = int(np.ceil(max_dist)) + 1
-    ty, tx = -(-h // tile), -(-w // tile)
-    padded = np.zeros((ty * tile, tx * tile), bool)
-    padded[:h, :w] = todo
-    busy = padded.reshape(ty, tile, tx, tile).any(axis=(1, 3))
-    for by, bx in zip(*np.nonzero(busy), strict=True):
-        y0, x0 = by * tile, bx * tile
-        y1, x1 = min(y0 + tile, h), min(x0 + tile, w)
-        wy0, wx0 = max(y0 - margin, 0), max(x0 - margin, 0)
-        wy1, wx1 = min(y1 + margin, h), min(x1 + margin, w)
+    for (y0, y1, x0, x1), (wy0, wy1, wx0, wx1) in _busy_tiles(todo, tile=tile, margin=margin):
         window = labels[wy0:wy1, wx0:wx1]
         known = window != NO_REGION
         if dropped is not None:

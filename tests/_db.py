@@ -8,6 +8,11 @@ from pathlib import Path
 import pytest
 import sqlalchemy
 
+# a new version's registration as the store keeps it: the identity (same frame), a good fit
+REGISTRATION = {"rotation_rad": 0.0, "rotation_deg": 0.0, "translation_m": [0.0, 0.0], "scale": 1.0,
+                "same_frame": True, "grid_affine": [[1, 0, 0], [0, 1, 0]],
+                "fit": {"score": 0.9, "overlap": 1.0, "walls": 10, "agreeing": 9}}
+
 
 def postgres_url() -> str:
     """``REGIONMAP_TEST_POSTGRES_URL``; skips without it, except under CI, where that is a failure."""

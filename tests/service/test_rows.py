@@ -12,7 +12,7 @@ from urllib.parse import parse_qsl
 
 import numpy as np
 import pytest
-from _db import store_url
+from _db import REGISTRATION, store_url
 
 from segmentation import OccupancyGrid, Segmentation, load_map, resegment, segment
 from segmentation.carryover import Region
@@ -26,9 +26,6 @@ from service.rows import DECODED, GridRow, decoded, encode_grid, segmentation_nb
 from service.store import Labelling, RegionNotStoredError, Store
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
-REGISTRATION = {"rotation_rad": 0.0, "rotation_deg": 0.0, "translation_m": [0.0, 0.0], "scale": 1.0,
-                "same_frame": True, "grid_affine": [[1, 0, 0], [0, 1, 0]],
-                "fit": {"score": 0.9, "overlap": 1.0, "walls": 10, "agreeing": 9}}
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

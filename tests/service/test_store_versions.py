@@ -8,16 +8,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _db import store_url
+from _db import REGISTRATION, store_url
 
 from segmentation import OccupancyGrid, Segmentation, load_map, segment
 from segmentation.carryover import Region
 from service.store import MapNotStoredError, MapVersionNotStoredError, Store, VersionMismatchError
 
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_maps"
-REGISTRATION = {"rotation_rad": 0.0, "rotation_deg": 0.0, "translation_m": [0.0, 0.0], "scale": 1.0,
-                "same_frame": True, "grid_affine": [[1, 0, 0], [0, 1, 0]],
-                "fit": {"score": 0.9, "overlap": 1.0, "walls": 10, "agreeing": 9}}
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
